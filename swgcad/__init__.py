@@ -1,0 +1,71 @@
+"""swgcad — strain wave gear (harmonic drive) design with double-circular-arc teeth.
+
+The public facade.  Importing it loads numpy and the parameter layer only: no CAD kernel, no
+matplotlib (CQ-editor reloads scripts on every render).  Heavier stages import lazily.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from .errors import CadBuildError, ConvergenceError, ParameterError, SwgcadError
+from .params import (
+    PRESETS,
+    Analysis,
+    Design,
+    Gear,
+    Tooth,
+    WaveGenerator,
+    design_from_dict,
+    load_design,
+    preset,
+    save_design,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .conjugate import CircularSpline
+    from .profile import FlexTooth
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "__version__",
+    "SwgcadError",
+    "ParameterError",
+    "ConvergenceError",
+    "CadBuildError",
+    "Gear",
+    "Tooth",
+    "WaveGenerator",
+    "Analysis",
+    "Design",
+    "PRESETS",
+    "preset",
+    "load_design",
+    "save_design",
+    "design_from_dict",
+    "flex_tooth",
+    "kinematics",
+    "conjugate",
+]
+
+
+def flex_tooth(design: Design) -> FlexTooth:
+    """The flexspline DCA tooth of ``design`` (SPEC.md §3)."""
+    from .profile import flex_tooth as _ft
+
+    return _ft(design)
+
+
+def kinematics(design: Design, **kw: Any):
+    """Wave-generator kinematics of ``design`` (SPEC.md §4); see :func:`swgcad.kinematics.kinematics`."""
+    from .kinematics import kinematics as _k
+
+    return _k(design, **kw)
+
+
+def conjugate(design: Design, *, mapping: str | None = None, shape: str | None = None) -> CircularSpline:
+    """The conjugate circular spline of ``design`` (SPEC.md §5, §6)."""
+    from .conjugate import solve
+
+    return solve(design, mapping=mapping, shape=shape)

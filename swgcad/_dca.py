@@ -1,0 +1,149 @@
+"""Closed-form geometry of a double-circular-arc tooth (SPEC.md §3), from plain numbers.
+
+This is the lowest layer: it imports nothing from swgcad, so both the parameter validation
+(:mod:`swgcad.params`) and the profile (:mod:`swgcad.profile`) build on it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["DcaGeometry", "dca_geometry", "dca_violations"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class DcaGeometry:
+    """Derived lengths (mm) and angles (rad) of one DCA flank in its tooth frame.
+
+    The frame has its origin on the neutral line, y outward along the tooth axis; the
+    pitch line is at ``y = y_p``.  Names follow SPEC.md §3.
+    """
+
+    m: float
+    h_a: float
+    h_f: float
+    h_t: float
+    rho_a: float
+    rho_f: float
+    delta: float
+    s_p: float
+    k: float
+    y_p: float
+    half_pitch: float  # π·m/2: distance from the tooth axis to the tooth-space axis on the pitch line
+    B: tuple[float, float]
+    C: tuple[float, float]
+    O_a: tuple[float, float]
+    O_f: tuple[float, float]
+    l_a: float
+    e_a: float
+    l_f: float
+    e_f: float
+    sin_theta_A: float
+    sin_theta_D: float
+    theta_A: float
+    theta_D: float
+    l1: float
+    l2: float
+    l3: float
+    A: tuple[float, float]
+    D: tuple[float, float]
+
+    @property
+    def x_A(self) -> float:
+        return self.A[0]
+
+    @property
+    def x_D(self) -> float:
+        return self.D[0]
+
+
+def dca_geometry(
+    *,
+    m: float,
+    h_a: float,
+    h_f: float,
+    h_t: float,
+    rho_a: float,
+    rho_f: float,
+    delta: float,
+    s_p: float,
+    k: float,
+    y_p: float,
+) -> DcaGeometry:
+    """Arc centres, offsets, end angles and breakpoints of the DCA flank (SPEC.md §3).
+
+    Never raises: angles of an impossible profile come out NaN; :func:`dca_violations`
+    says which bound is broken.  All lengths in mm, ``delta`` in rad.
+    """
+    cd, sd, td = math.cos(delta), math.sin(delta), math.tan(delta)
+    B = (s_p / 2 - k * h_t * td, y_p + k * h_t)
+    C = (s_p / 2 + (1 - k) * h_t * td, y_p - (1 - k) * h_t)
+    O_a = (B[0] - rho_a * cd, B[1] - rho_a * sd)
+    O_f = (C[0] + rho_f * cd, C[1] + rho_f * sd)
+    half_pitch = math.pi * m / 2
+    l_a = -O_a[0]
+    e_a = y_p - O_a[1]
+    l_f = O_f[0] - half_pitch
+    e_f = O_f[1] - y_p
+    sA = (h_a + e_a) / rho_a
+    sD = (h_f + e_f) / rho_f
+    theta_A = math.asin(sA) if -1.0 <= sA <= 1.0 else math.nan
+    theta_D = math.asin(sD) if -1.0 <= sD <= 1.0 else math.nan
+    l1 = rho_a * (theta_A - delta)
+    l2 = l1 + h_t / cd
+    l3 = l2 + rho_f * (theta_D - delta)
+    A = (O_a[0] + rho_a * math.cos(theta_A), y_p + h_a)
+    D = (O_f[0] - rho_f * math.cos(theta_D), y_p - h_f)
+    return DcaGeometry(
+        m=m, h_a=h_a, h_f=h_f, h_t=h_t, rho_a=rho_a, rho_f=rho_f, delta=delta, s_p=s_p, k=k,
+        y_p=y_p, half_pitch=half_pitch, B=B, C=C, O_a=O_a, O_f=O_f, l_a=l_a, e_a=e_a,
+        l_f=l_f, e_f=e_f, sin_theta_A=sA, sin_theta_D=sD, theta_A=theta_A, theta_D=theta_D,
+        l1=l1, l2=l2, l3=l3, A=A, D=D,
+    )  # fmt: skip
+
+
+def dca_violations(g: DcaGeometry) -> list[tuple[str, str]]:
+    """The SPEC.md §3 validity bounds this geometry breaks, as (field, explanation) pairs.
+
+    ``field`` is the tooth coefficient a designer would change first.
+    """
+    out: list[tuple[str, str]] = []
+    mm = "{:.6g} mm".format
+    if not g.h_a + g.e_a <= g.rho_a:
+        out.append((
+            "rho_convex",
+            f"the convex arc cannot reach the tip: need h_a + e_a <= rho_a, "
+            f"here {mm(g.h_a + g.e_a)} > {mm(g.rho_a)}; increase rho_convex or reduce addendum",
+        ))
+    if not g.h_f + g.e_f <= g.rho_f:
+        out.append((
+            "rho_concave",
+            f"the concave arc cannot reach the root: need h_f + e_f <= rho_f, "
+            f"here {mm(g.h_f + g.e_f)} > {mm(g.rho_f)}; increase rho_concave",
+        ))
+    if not g.theta_A >= g.delta:
+        out.append((
+            "addendum",
+            "the tip lies below the straight segment (theta_A < delta); "
+            "increase addendum or reduce line_height / line_position",
+        ))
+    if not g.theta_D >= g.delta:
+        out.append((
+            "clearance",
+            "the root lies above the straight segment (theta_D < delta); "
+            "increase clearance or reduce line_height",
+        ))
+    if not g.A[0] > 0:
+        out.append((
+            "rho_convex",
+            f"no top land: the flanks cross before the tip (x_A = {mm(g.A[0])} <= 0); "
+            "increase pitch_thickness or rho_convex, or reduce addendum",
+        ))
+    if not g.D[0] <= g.half_pitch:
+        out.append((
+            "rho_concave",
+            f"the root arc crosses the tooth-space axis (x_D = {mm(g.D[0])} > pi*m/2 = "
+            f"{mm(g.half_pitch)}); reduce pitch_thickness or rho_concave",
+        ))
+    return out

@@ -1,0 +1,162 @@
+"""Command line: ``swgcad profile | conjugate …``.  ``main(argv) -> int``.
+
+Exit status: 0 success, 2 bad input (one clear line on stderr, never a traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from .errors import SwgcadError
+from .params import MAPPINGS, PRESETS, Design, load_design, preset, save_design
+
+__all__ = ["main"]
+
+
+def _design_args(p: argparse.ArgumentParser) -> None:
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--preset", choices=sorted(PRESETS), help="a built-in design")
+    src.add_argument("--params", metavar="FILE", help="a design file (.toml or .json)")
+    p.add_argument("--out", metavar="DIR", default=None, help="output directory (default: out/<design name>)")
+
+
+def _load(args: argparse.Namespace) -> Design:
+    return preset(args.preset) if args.preset else load_design(args.params)
+
+
+def _out_dir(args: argparse.Namespace, design: Design) -> Path:
+    return Path(args.out) if args.out else Path("out") / design.name
+
+
+def _table(rows: Sequence[tuple[str, str]], title: str) -> str:
+    w = max(len(r[0]) for r in rows)
+    lines = [title, "-" * len(title)] + [f"  {k.ljust(w)}  {v}" for k, v in rows]
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- profile
+def cmd_profile(args: argparse.Namespace) -> int:
+    from .export import write_csv
+    from .plots import plot_profile, save_figure
+    from .profile import SEGMENT_NAMES, flex_tooth
+
+    design = _load(args)
+    out = _out_dir(args, design)
+    tooth = flex_tooth(design)
+    g = tooth.geometry
+    s, xy, n = tooth.sample(args.points)
+    seg = tooth.segment(s)
+    settings = {"design": design.name, "points": int(len(s)), "frame": "S1 (mm, origin on the neutral line)"}
+    write_csv(out / "fs_tooth_flank.csv", ["s_mm", "x_mm", "y_mm", "nx", "ny", "segment"],
+              [s, xy[:, 0], xy[:, 1], n[:, 0], n[:, 1], [SEGMENT_NAMES[i] for i in seg]],
+              [f"swgcad flexspline right flank, {k}={v}" for k, v in settings.items()])  # fmt: skip
+    outline = tooth.outline_points(args.points, 24)
+    write_csv(out / "fs_tooth_outline.csv", ["x_mm", "y_mm"], [outline[:, 0], outline[:, 1]],
+              [f"swgcad flexspline one-pitch outline in S1, design={design.name}"])  # fmt: skip
+    save_design(design, out / "design.toml")
+    save_figure(plot_profile(tooth, design, settings), out / "fs_tooth", ("png", "svg"))
+    m = design.m
+    rows = [
+        ("r_m (neutral radius)", f"{design.r_m:.4f} mm"),
+        ("y_p (neutral to pitch)", f"{design.y_p:.4f} mm"),
+        ("l_a/m, e_a/m", f"{g.l_a / m:.4f}, {g.e_a / m:.4f}"),
+        ("l_f/m, e_f/m", f"{g.l_f / m:.4f}, {g.e_f / m:.4f}"),
+        ("theta_A, theta_D", f"{math.degrees(g.theta_A):.3f} deg, {math.degrees(g.theta_D):.3f} deg"),
+        ("l1, l2, l3", f"{g.l1:.4f}, {g.l2:.4f}, {g.l3:.4f} mm"),
+        ("x_A (half top land)", f"{g.x_A:.4f} mm"),
+        ("x_D (root end)", f"{g.x_D:.4f} mm"),
+        ("written to", str(out)),
+    ]
+    print(_table(rows, f"flexspline tooth: {design.name}"))
+    return 0
+
+
+# --------------------------------------------------------------------------- conjugate
+def cmd_conjugate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .conjugate import solve
+    from .export import write_csv, write_json
+    from .kinematics import kinematics
+    from .plots import plot_conjugate_zones, plot_cs_profile, save_figure
+    from .profile import flex_tooth
+    from .report import conjugate_zone_rows
+
+    design = _load(args)
+    out = _out_dir(args, design)
+    mapping = args.mapping or design.analysis.mapping
+    results = {m: solve(design, mapping=m) for m in MAPPINGS}
+    cs = results[mapping]
+    settings = dict(cs.settings)
+    comments = [f"{k}={v}" for k, v in settings.items()]
+    one = cs.outline_one(24)
+    write_csv(out / "cs_profile.csv", ["x_mm", "y_mm"], [one[:, 0], one[:, 1]],
+              ["swgcad circular spline, one pitch in S2 (tooth space on +Y2)", *comments])  # fmt: skip
+    v = cs.valid
+    order = np.argsort(np.hypot(cs.points[v, 0], cs.points[v, 1]))
+    write_csv(out / "cs_flank.csv", ["x_mm", "y_mm", "nx", "ny", "s_mm", "phi1_deg", "branch"],
+              [cs.points[v][order, 0], cs.points[v][order, 1], cs.normals[v][order, 0], cs.normals[v][order, 1],
+               cs.s[v][order], np.degrees(cs.phi1[v][order]), cs.branch[v][order]],
+              ["swgcad right CS flank: conjugate points on the CS, ordered by radius", *comments])  # fmt: skip
+    rows = conjugate_zone_rows(design, results)
+    header = list(rows[0].keys())
+    write_csv(out / "conjugate_zones.csv", header, [[r[h] for r in rows] for h in header],
+              [f"swgcad conjugate zones, design={design.name}"])  # fmt: skip
+    write_json(out / "conjugate_zones.json", {"design": design.to_dict(), "zones": rows,
+                                              "settings": {m: r.settings for m, r in results.items()}})  # fmt: skip
+    tooth = flex_tooth(design)
+    save_figure(plot_conjugate_zones(results, tooth, {"design": design.name, "n_profile": settings["n_profile"],
+                                                      "n_phi": settings["n_phi"]}),
+                out / "conjugate_zones", ("png", "svg"))  # fmt: skip
+    save_figure(plot_cs_profile(cs, tooth, kinematics(design, mapping=mapping), settings), out / "cs_profile", ("png", "svg"))
+    print(f"conjugate zones: {design.name} (CS written for mapping '{mapping}' to {out})")
+    cols = ["mapping", "branch", "s_min_mm", "s_max_mm", "phi1_min_deg", "phi1_max_deg", "points_on_cs", "g2_um"]
+    print("  " + "  ".join(f"{c:>12}" for c in cols))
+    for r in rows:
+        print("  " + "  ".join(f"{_cell(r[c]):>12}" for c in cols))
+    return 0
+
+
+def _cell(v) -> str:
+    if isinstance(v, float):
+        return "-" if math.isnan(v) else f"{v:.4f}"
+    return str(v)
+
+
+# --------------------------------------------------------------------------- main
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="swgcad", description="Strain wave gear design with double-circular-arc teeth.")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sp = sub.add_parser("profile", help="the flexspline DCA tooth: CSV, PNG/SVG plot, summary")
+    _design_args(sp)
+    sp.add_argument("--points", type=int, default=400, help="samples along the flank (default 400)")
+    sp.set_defaults(func=cmd_profile)
+    sc = sub.add_parser("conjugate", help="the conjugate circular spline, conjugate zones and their plot")
+    _design_args(sc)
+    sc.add_argument("--mapping", choices=MAPPINGS, default=None, help="phi<->phi1 rule for the CS written (default: the design's)")
+    sc.set_defaults(func=cmd_conjugate)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "points", 400) < 10:
+        print("swgcad: error: --points must be at least 10", file=sys.stderr)
+        return 2
+    try:
+        return int(args.func(args))
+    except SwgcadError as err:
+        print(f"swgcad: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        print(f"swgcad: error: {err.strerror or err}: {err.filename or ''}".rstrip(": "), file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,382 @@
+"""Meshing equation, all its roots, and the conjugate circular-spline profile (SPEC.md §5, §6).
+
+The meshing function is separable (SPEC.md §5):
+
+    f(s, φ1) = β'(φ1)·c(s) + a(φ1)·n_x(s) + b(φ1)·n_y(s),   c = n_x·y − n_y·x,
+
+so the bracketing grid over (φ1, s) is one (N_φ × 3)·(3 × N_s) product; all brackets are then
+refined together by a vectorised safeguarded regula falsi (Illinois) to ≤ 1e-12 rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import ConvergenceError, ParameterError
+from .kinematics import Kinematics, kinematics
+from .params import Design
+from .profile import FlexTooth, flex_tooth
+
+__all__ = ["ROOT_TOL_RAD", "BOUNDARY_TOL_MM", "covering_depth", "max_covering_depth", "Roots", "find_roots", "meshing_function", "CircularSpline",
+           "ConjugateZone", "solve", "cs_radii"]  # fmt: skip
+
+ROOT_TOL_RAD = 1e-12
+"""Roots of the meshing equation are refined to this bracket width (SPEC.md §9)."""
+BOUNDARY_TOL_MM = 1e-6
+"""A conjugate point further than this (1 nm) inside the swept region is not on the CS."""
+
+
+def meshing_function(kin: Kinematics, xy: NDArray[np.float64], n: NDArray[np.float64], phi1: NDArray[np.float64]):
+    """f(s, φ1) of SPEC.md §5 for paired arrays (broadcasting) of points, normals and φ1."""
+    dbeta, a, b = kin.rates(phi1)
+    c = n[..., 0] * xy[..., 1] - n[..., 1] * xy[..., 0]
+    return dbeta * c + a * n[..., 0] + b * n[..., 1]
+
+
+@dataclass(frozen=True)
+class Roots:
+    """Every root φ1* ∈ [−π/2, π/2] of f(s, ·) for every sampled s.
+
+    Attributes (all (M,) arrays over the roots found)
+    ----------
+    index : index into the sampled s of each root
+    phi1 : the root, rad
+    branch : 1 for branch I (the root nearest the major axis for that s), 2 for II, 3 … further
+    """
+
+    index: NDArray[np.intp]
+    phi1: NDArray[np.float64]
+    branch: NDArray[np.int8]
+    n_grid: int
+
+
+def find_roots(kin: Kinematics, xy: NDArray[np.float64], n: NDArray[np.float64], n_grid: int,
+               lo: float = -math.pi / 2, hi: float = math.pi / 2) -> Roots:  # fmt: skip
+    """All roots of the meshing equation on [lo, hi] ⊆ [−π/2, π/2] for each flank sample.
+
+    Sign changes of f on a grid of step π/(n_grid − 1) bracket the roots; each bracket is
+    refined to ``ROOT_TOL_RAD``.  Two roots closer than the grid step can be missed: this
+    happens only within a grid step of a fold, where two branches meet.
+    """
+    step = math.pi / (n_grid - 1)
+    k0, k1 = math.floor((lo + math.pi / 2) / step), math.ceil((hi + math.pi / 2) / step)
+    grid = -math.pi / 2 + step * np.arange(k0, k1 + 1)
+    dbeta, a, b = kin.rates(grid)
+    c = n[:, 0] * xy[:, 1] - n[:, 1] * xy[:, 0]
+    F = np.stack([dbeta, a, b], axis=1) @ np.stack([c, n[:, 0], n[:, 1]], axis=0)  # (N_φ, N_s)
+    neg = F < 0
+    i, j = np.nonzero(neg[:-1] != neg[1:])
+    lo, hi = grid[i], grid[i + 1]
+    flo, fhi = F[i, j], F[i + 1, j]
+    root = _refine(kin, xy[j], n[j], lo, hi, flo, fhi)
+    # exact zeros on the grid (rare) are roots too; a zero is also a "sign change", keep once
+    order = np.lexsort((root, j))
+    j, root = j[order], root[order]
+    first = np.r_[True, j[1:] != j[:-1]]
+    start = np.maximum.accumulate(np.where(first, np.arange(len(j)), 0))
+    branch = (np.arange(len(j)) - start + 1).astype(np.int8)
+    return Roots(j, root, branch, n_grid)
+
+
+def _refine(kin, xy, n, lo, hi, flo, fhi, max_iter: int = 100):
+    """Vectorised Illinois regula falsi with bisection fallback; brackets shrink to ROOT_TOL_RAD."""
+    lo, hi, flo, fhi = lo.copy(), hi.copy(), flo.copy(), fhi.copy()
+    side = np.zeros(lo.shape, dtype=np.int8)
+    x = 0.5 * (lo + hi)
+    active = np.ones(lo.shape, dtype=bool)
+    for it in range(max_iter):
+        idx = np.nonzero(active)[0]
+        if idx.size == 0:
+            break
+        l, h, fl, fh = lo[idx], hi[idx], flo[idx], fhi[idx]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xs = (l * fh - h * fl) / (fh - fl)
+        bad = ~np.isfinite(xs) | (xs <= l) | (xs >= h)
+        if it % 4 == 3:  # a bisection now and then guarantees the bracket keeps shrinking
+            bad[:] = True
+        xs = np.where(bad, 0.5 * (l + h), xs)
+        fx = meshing_function(kin, xy[idx], n[idx], xs)
+        x[idx] = xs
+        left = (fx < 0) == (fl < 0)  # root is in [xs, h]
+        sd = side[idx]
+        # Illinois: halve the function value kept twice on the same side
+        new_fh = np.where(left & (sd == 1), fh * 0.5, fh)
+        new_fl = np.where(~left & (sd == -1), fl * 0.5, fl)
+        lo[idx] = np.where(left, xs, l)
+        flo[idx] = np.where(left, fx, new_fl)
+        hi[idx] = np.where(left, h, xs)
+        fhi[idx] = np.where(left, new_fh, fx)
+        side[idx] = np.where(left, 1, -1)
+        width = hi[idx] - lo[idx]
+        done = (width <= ROOT_TOL_RAD) | (fx == 0)
+        x[idx] = np.where(done & (fx != 0), 0.5 * (lo[idx] + hi[idx]), xs)
+        active[idx[done]] = False
+    if active.any():
+        raise ConvergenceError(f"meshing equation: {int(active.sum())} roots not refined to {ROOT_TOL_RAD} rad")
+    return x
+
+
+# --------------------------------------------------------------------------- CS geometry
+def cs_radii(design: Design) -> tuple[float, float]:
+    """(r_a2, r_f2): CS tip and root radii, h_a2 = h_a, h_f2 = h_a + u0 − m(z2−z1)/2 + c*·m (SPEC §6)."""
+    g = design.gear
+    h_a = design.h_a
+    h_f2 = h_a + (design.u0 - g.module_mm * (g.z_circ - g.z_flex) / 2) + design.tooth.clearance * g.module_mm
+    return g.r2 - h_a, g.r2 + h_f2
+
+
+def covering_depth(kin: Kinematics, tooth: FlexTooth, P: NDArray[np.float64], poses: NDArray[np.float64]):
+    """How deep (mm, along x1 in S1) each S2 point lies inside the right half of the tooth
+    posed at each φ1 of ``poses``: shape (len(P), len(poses)); negative = outside.
+
+    ``poses`` is (K,) for the same poses for every point, or (len(P), K).  Below the root
+    corner the flank is extended vertically at x_D (the root land is wider still).
+    """
+    beta, ox, oy = kin.pose(poses)
+    cb, sb = np.cos(beta), np.sin(beta)
+    dx = P[:, None, 0] - ox
+    dy = P[:, None, 1] - oy
+    x = dx * cb - dy * sb  # inverse of M21: rotate back by β
+    y = dx * sb + dy * cb
+    g = tooth.geometry
+    w = tooth.half_width(np.clip(y, g.D[1], g.A[1]))
+    return np.where(y <= g.A[1], w - x, -np.inf)
+
+
+def max_covering_depth(kin: Kinematics, tooth: FlexTooth, P: NDArray[np.float64], lo: float, hi: float,
+                       n_grid: int = 2000, n_refine: int = 4) -> NDArray[np.float64]:  # fmt: skip
+    """Maximum over φ1 ∈ [lo, hi] of :func:`covering_depth` for each point: a dense pose grid,
+    then a local zoom around the best pose.  Independent of the meshing equation: used to
+    check it (SPEC.md §5).  (len(P),) mm."""
+    grid = np.linspace(lo, hi, n_grid)
+    dmax = np.full(len(P), -np.inf)
+    center = np.zeros(len(P))
+    for chunk in np.array_split(np.arange(len(P)), max(1, len(P) * n_grid // 2_000_000)):
+        D = covering_depth(kin, tooth, P[chunk], grid)
+        best = np.argmax(D, axis=1)
+        dmax[chunk] = D[np.arange(chunk.size), best]
+        center[chunk] = grid[best]
+    step = (hi - lo) / (n_grid - 1)
+    for _ in range(n_refine):
+        loc = center[:, None] + step * np.linspace(-1, 1, 9)
+        D2 = covering_depth(kin, tooth, P, loc)  # each point at its own 9 poses
+        k = np.argmax(D2, axis=1)
+        dmax = np.maximum(dmax, D2[np.arange(len(P)), k])
+        center = loc[np.arange(len(P)), k]
+        step /= 4
+    return dmax
+
+
+def _monotone_pieces(R: NDArray[np.float64], gap: NDArray[np.bool_]) -> list[slice]:
+    """Split a sampled curve into runs with monotone R, also breaking where ``gap`` (len-1) is set."""
+    d = np.sign(np.diff(R))
+    brk = gap | np.r_[False, d[1:] * d[:-1] < 0]
+    cuts = np.r_[0, np.nonzero(brk)[0] + 1, len(R)]
+    return [slice(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if b - a >= 1]
+
+
+def _outermost(R: NDArray[np.float64], curves: list[tuple[NDArray[np.float64], NDArray[np.float64]]]):
+    """Θ_right(R): the largest polar angle any of the ``curves`` (R, Θ arrays, each monotone in
+    R) reaches at each radius in ``R``; −inf where none covers that radius."""
+    out = np.full(R.shape, -np.inf)
+    for Rc, Tc in curves:
+        if Rc.size == 1:
+            continue
+        order = np.argsort(Rc)
+        Rs, Ts = Rc[order], Tc[order]
+        inside = (R >= Rs[0]) & (R <= Rs[-1])
+        if inside.any():
+            out[inside] = np.maximum(out[inside], np.interp(R[inside], Rs, Ts))
+    return out
+
+
+def _pose_window(kin: Kinematics, tooth: FlexTooth, r_tip: float) -> tuple[float, float]:
+    """φ1 range outside which no point of the posed tooth can reach the CS tip circle.
+
+    |M21·p| ≤ r(φ1) + |p| for every tooth point p, so poses with r(φ1) + max|p| < r_tip are out.
+    """
+    g = tooth.geometry
+    reach = max(math.hypot(*g.A), math.hypot(*g.D), math.hypot(*g.B), math.hypot(*g.C))
+    phi = np.linspace(0.0, math.pi / 2, 2049)
+    ok = kin.curve.r(phi) + reach >= r_tip
+    if not ok.any():
+        return 0.0, 0.0
+    last = int(np.nonzero(ok)[0].max())
+    hi = float(phi[min(last + 1, len(phi) - 1)])
+    return -hi, hi
+
+
+def _on_boundary(kin, tooth, roots: Roots, P, in_window, lo: float, hi: float) -> NDArray[np.bool_]:
+    """Which in-window conjugate points lie on the boundary of the swept region (SPEC.md §5).
+
+    At each radius R the right CS flank is the largest polar angle Θ the right FS flank reaches
+    over all poses.  That maximum is attained at an envelope point (a root of the meshing
+    equation, any branch) or on the trajectory of a flank end (tip corner A, root corner D).
+    So the boundary is the outermost of: every branch curve (split into runs monotone in R)
+    and the two corner trajectories.  A point is valid if it is within BOUNDARY_TOL_MM of it.
+    """
+    R = np.hypot(P[:, 0], P[:, 1])
+    T = np.arctan2(P[:, 0], P[:, 1])
+    curves = []
+    for br in np.unique(roots.branch):
+        idx = np.nonzero(roots.branch == br)[0]  # ordered by s
+        gap = np.diff(roots.index[idx]) > 1
+        for sl in _monotone_pieces(R[idx], gap):
+            curves.append((R[idx][sl], T[idx][sl]))
+    g = tooth.geometry
+    poses = np.linspace(lo, hi, 721)
+    for corner in (g.A, g.D):
+        Q = kin.transform(poses, np.asarray(corner)[None, :])
+        Rq, Tq = np.hypot(Q[:, 0], Q[:, 1]), np.arctan2(Q[:, 0], Q[:, 1])
+        for sl in _monotone_pieces(Rq, np.zeros(len(Rq) - 1, bool)):
+            curves.append((Rq[sl], Tq[sl]))
+    Rw, Tw = R[in_window], T[in_window]
+    outer = _outermost(Rw, curves)
+    return Rw * (outer - Tw) <= BOUNDARY_TOL_MM
+
+
+@dataclass(frozen=True)
+class ConjugateZone:
+    """Extent of one conjugate branch: s range (mm) and φ1 range (deg) of its valid points."""
+
+    branch: int
+    s_min_mm: float
+    s_max_mm: float
+    phi1_min_deg: float
+    phi1_max_deg: float
+    n_points: int
+    n_rejected: int
+
+
+@dataclass(frozen=True)
+class CircularSpline:
+    """The conjugate circular spline of a design (SPEC.md §6), in S2.
+
+    Attributes
+    ----------
+    s, phi1, branch : (M,) flank parameter (mm), conjugate angle φ1* (rad) and branch of every
+        root found (valid or not)
+    points, normals : (M, 2) the conjugate points r2 = M21(φ1*)·r1(s) and normals n2, mm
+    valid : (M,) bool, True where the point is a real CS point (SPEC.md §5 validity rule)
+    flank : (K, 2) the right CS flank: valid points ordered by radius, mm
+    flank_normals : (K, 2) their normals (pointing from FS material into the CS)
+    r_tip, r_root : CS tip and root radii r_a2, r_f2, mm
+    settings : every setting that produced this result (SPEC.md §9)
+    """
+
+    s: NDArray[np.float64]
+    phi1: NDArray[np.float64]
+    branch: NDArray[np.int8]
+    points: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    valid: NDArray[np.bool_]
+    flank: NDArray[np.float64]
+    flank_normals: NDArray[np.float64]
+    flank_branch: NDArray[np.int8]
+    r_tip: float
+    r_root: float
+    z: int
+    zones: tuple[ConjugateZone, ...]
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def branch_mask(self, branch: int) -> NDArray[np.bool_]:
+        return self.branch == branch
+
+    def outline_one(self, n_arc: int = 12) -> NDArray[np.float64]:
+        """One CS pitch, tooth space centred on +Y, as an open polyline from the left tooth
+        axis to the right tooth axis (on the tip circle), (M, 2) mm.
+
+        Tip half-arc → left flank (mirror of the right) → radial step up to the root circle if
+        the flank ends below it (the swept region never reaches there) → root arc → right
+        flank → tip half-arc.
+        """
+        half = math.pi / self.z
+        R = np.hypot(self.flank[:, 0], self.flank[:, 1])
+        th = np.arctan2(self.flank[:, 0], self.flank[:, 1])
+        th_tip, th_root = float(th[0]), float(th[-1])
+
+        def arc(r: float, a0: float, a1: float, n: int) -> NDArray[np.float64]:
+            a = np.linspace(a0, a1, n + 1)
+            return np.stack([r * np.sin(a), r * np.cos(a)], axis=-1)
+
+        right = self.flank
+        if R[-1] < self.r_root - 1e-12:
+            top = np.array([[self.r_root * math.sin(th_root), self.r_root * math.cos(th_root)]])
+            right = np.concatenate([right, top])
+        left = right * np.array([-1.0, 1.0])  # tip → root
+        root = arc(self.r_root, -th_root, th_root, 2 * n_arc)[1:-1]
+        parts = [arc(self.r_tip, -half, -th_tip, n_arc)[:-1], left, root, right[::-1], arc(self.r_tip, th_tip, half, n_arc)[1:]]
+        return np.concatenate(parts)
+
+    def ring_points(self, n_arc: int = 4) -> NDArray[np.float64]:
+        """The closed CS outline for all z teeth (no repeated point), (M, 2) mm, S2."""
+        one = self.outline_one(n_arc)[:-1]
+        a = -2 * math.pi * np.arange(self.z) / self.z
+        ca, sa = np.cos(a)[:, None], np.sin(a)[:, None]
+        x, y = one[None, :, 0], one[None, :, 1]
+        return np.stack([x * ca + y * sa, -x * sa + y * ca], axis=-1).reshape(-1, 2)
+
+
+def solve(design: Design, *, mapping: str | None = None, shape: str | None = None) -> CircularSpline:
+    """Conjugate circular spline of ``design`` under ``mapping`` and WG ``shape``.
+
+    Roots of the meshing equation for ``analysis.n_profile`` flank samples, CS points by M21,
+    validity by the swept-region test (SPEC.md §5) and the radial window [r_a2, r_f2] (§6).
+    """
+    kin = kinematics(design, mapping=mapping, shape=shape)
+    tooth = flex_tooth(design)
+    a = design.analysis
+    s, xy, nn = tooth.sample(a.n_profile)
+    r_tip, r_root = cs_radii(design)
+    grid_lo, grid_hi = _pose_window(kin, tooth, r_tip)
+    roots = find_roots(kin, xy, nn, a.n_phi, grid_lo, grid_hi)
+    if roots.phi1.size == 0:
+        raise ParameterError(
+            "design", design.name,
+            "a tooth that meshes: the meshing equation has no root; check deflection and addendum",
+        )  # fmt: skip
+    P, N = kin.transform(roots.phi1, xy[roots.index], nn[roots.index])
+    R = np.hypot(P[:, 0], P[:, 1])
+    in_window = (R >= r_tip - 1e-12) & (R <= r_root + 1e-12)
+    valid = in_window.copy()
+    valid[in_window] = _on_boundary(kin, tooth, roots, P, in_window, grid_lo, grid_hi)
+    if not valid.any():
+        raise ParameterError("design", design.name, "a tooth that meshes: no conjugate point lies between the CS tip and root circles")
+    order = np.argsort(R[valid])
+    flank = P[valid][order]
+    zones = []
+    for br in np.unique(roots.branch):
+        m = roots.branch == br
+        mv = m & valid
+        if not mv.any():
+            zones.append(ConjugateZone(int(br), math.nan, math.nan, math.nan, math.nan, 0, int(m.sum())))
+            continue
+        zones.append(ConjugateZone(
+            int(br), float(s[roots.index[mv]].min()), float(s[roots.index[mv]].max()),
+            math.degrees(float(roots.phi1[mv].min())), math.degrees(float(roots.phi1[mv].max())),
+            int(mv.sum()), int((m & ~valid).sum()),
+        ))  # fmt: skip
+    settings = {
+        "design": design.name,
+        "mapping": kin.mapping,
+        "wg_shape": kin.curve.shape,
+        "n_profile": int(len(s)),
+        "n_phi": a.n_phi,
+        "root_tol_rad": ROOT_TOL_RAD,
+        "boundary_tol_mm": BOUNDARY_TOL_MM,
+        "pose_window_deg": [math.degrees(grid_lo), math.degrees(grid_hi)],
+        "r_m_mm": kin.r_m,
+        "u0_mm": kin.u0,
+        "l_w_um": kin.l_w * 1e3,
+        "elongation_per_quarter_um": kin.elongation_per_quarter * 1e3,
+    }
+    return CircularSpline(
+        s=s[roots.index], phi1=roots.phi1, branch=roots.branch, points=P, normals=N, valid=valid,
+        flank=flank, flank_normals=N[valid][order], flank_branch=roots.branch[valid][order],
+        r_tip=r_tip, r_root=r_root, z=design.gear.z_circ, zones=tuple(zones), settings=settings,
+    )  # fmt: skip

@@ -1,0 +1,162 @@
+"""Figures (matplotlib, PNG and SVG).  The only module that imports matplotlib.
+
+Every figure carries the settings that produced it in a footer line (SPEC.md §9).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._io import write_atomic
+
+__all__ = ["plot_profile", "plot_conjugate_zones", "plot_cs_profile", "save_figure"]
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _footer(fig, settings: dict[str, Any]) -> None:
+    text = "  ".join(f"{k}={_short(v)}" for k, v in settings.items())
+    fig.text(0.01, 0.005, text, fontsize=6.5, color="0.35", ha="left", va="bottom", wrap=True)
+
+
+def _short(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ",".join(_short(x) for x in v) + "]"
+    return str(v)
+
+
+def save_figure(fig, path: str | Path, formats: Iterable[str] = ("png",)) -> list[Path]:
+    """Save ``fig`` as ``path`` with each suffix in ``formats`` (atomic); returns the paths."""
+    plt = _mpl()
+    out = []
+    p = Path(path)
+    for fmt in formats:
+        target = p.with_suffix("." + fmt)
+        write_atomic(target, lambda t, fmt=fmt: fig.savefig(t, format=fmt, dpi=150))
+        out.append(target)
+    plt.close(fig)
+    return out
+
+
+def plot_profile(tooth, design, settings: dict[str, Any]):
+    """The flexspline DCA tooth in S1: segments coloured, arc centres, pitch line, normals."""
+    from .profile import SEGMENT_NAMES, sample_segment
+
+    plt = _mpl()
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 5.5), gridspec_kw={"width_ratios": [1.3, 1]})
+    g = tooth.geometry
+    colours = {"convex": "tab:red", "line": "tab:green", "concave": "tab:blue", "tip": "0.3", "root": "0.3"}
+    for seg in tooth.outline():
+        pts = sample_segment(seg, 200)
+        pts = np.vstack([pts, seg.end])
+        ax.plot(pts[:, 0], pts[:, 1], color=colours.get(seg.label, "k"), lw=1.6)
+    for name, c in zip(SEGMENT_NAMES, ("tab:red", "tab:green", "tab:blue")):
+        ax.plot([], [], color=c, label=name)
+    ax.axhline(g.y_p, color="0.5", ls="--", lw=0.8, label="pitch line")
+    ax.plot(*g.O_a, "x", color="tab:red", label="convex centre $O_a$")
+    ax.plot(*g.O_f, "x", color="tab:blue", label="concave centre $O_f$")
+    for p, lab in ((g.A, "A"), (g.B, "B"), (g.C, "C"), (g.D, "D")):
+        ax.plot(*p, "o", ms=3, color="k")
+        ax.annotate(lab, p, textcoords="offset points", xytext=(4, 2), fontsize=8)
+    s, xy, n = tooth.sample(13)
+    ax.quiver(xy[:, 0], xy[:, 1], n[:, 0], n[:, 1], angles="xy", scale=25, width=0.003, color="0.4")
+    ax.set_aspect("equal")
+    ax.set_xlabel("$x_1$ (mm)")
+    ax.set_ylabel("$y_1$ (mm, from the neutral line)")
+    ax.set_title(f"{design.name}: flexspline DCA tooth (S1)")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.grid(alpha=0.3)
+    # right: a few teeth of the undeformed ring around the tooth
+    ring = tooth.outline_points(80, 12)
+    from .profile import place_on_ring
+
+    for j in (-1, 0, 1):
+        q = place_on_ring(ring, -2 * math.pi * j / tooth.z, tooth.r_m)
+        ax2.plot(q[:, 0], q[:, 1], color="k", lw=1)
+    a = np.linspace(-3 * math.pi / tooth.z, 3 * math.pi / tooth.z, 200)
+    for r, lab in ((design.gear.r1, "pitch circle r1"), (tooth.r_m, "neutral circle r_m")):
+        ax2.plot(r * np.sin(a), r * np.cos(a), "--", lw=0.7, label=lab)
+    ax2.set_aspect("equal")
+    ax2.set_title("three teeth of the undeformed flexspline")
+    ax2.set_xlabel("X (mm)")
+    ax2.set_ylabel("Y (mm)")
+    ax2.legend(fontsize=7, loc="lower center")
+    ax2.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    return fig
+
+
+def plot_conjugate_zones(results: dict[str, Any], tooth, settings: dict[str, Any]):
+    """φ1* against s for both branches (seed §3.1), one panel per mapping in ``results``."""
+    plt = _mpl()
+    n = len(results)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n + 1, 4.6), squeeze=False, sharey=True)
+    g = tooth.geometry
+    for ax, (name, cs) in zip(axes[0], results.items()):
+        for br, c in ((1, "tab:blue"), (2, "tab:red"), (3, "tab:purple")):
+            m = cs.branch == br
+            if not m.any():
+                continue
+            ax.plot(cs.s[m & cs.valid], np.degrees(cs.phi1[m & cs.valid]), ".", ms=2.5, color=c,
+                    label=f"branch {'I' * br if br < 3 else br}: on the CS")  # fmt: skip
+            ax.plot(cs.s[m & ~cs.valid], np.degrees(cs.phi1[m & ~cs.valid]), ".", ms=1, color=c, alpha=0.25,
+                    label=f"branch {'I' * br if br < 3 else br}: not on the CS")  # fmt: skip
+        for x, lab in ((g.l1, "B"), (g.l2, "C")):
+            ax.axvline(x, color="0.6", lw=0.7, ls=":")
+            ax.text(x, ax.get_ylim()[1] if False else 0, f" {lab}", fontsize=7, color="0.4", va="bottom")
+        ax.set_title(f"mapping: {name}")
+        ax.set_xlabel("s (mm, from the tip A)")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("conjugate angle φ1* (deg)")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("conjugate zones of the flexspline flank (convex | line | concave)")
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def plot_cs_profile(cs, tooth, kin, settings: dict[str, Any], n_poses: int = 41):
+    """The CS tooth space with the FS tooth posed through the mesh, the conjugate branches
+    coloured: a picture of the swept region and its boundary (seed §3.2)."""
+    plt = _mpl()
+    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    outline = tooth.outline_points(60, 8)
+    lo, hi = cs.settings.get("pose_window_deg", [-60, 60])
+    for p in np.radians(np.linspace(lo, hi, n_poses)):
+        q = kin.transform(np.array(p), outline)
+        ax.plot(q[:, 0], q[:, 1], color="0.75", lw=0.4)
+    one = cs.outline_one(24)
+    ax.plot(one[:, 0], one[:, 1], color="k", lw=1.4, label="circular spline")
+    for br, c in ((1, "tab:blue"), (2, "tab:red")):
+        m = cs.flank_branch == br
+        ax.plot(cs.flank[m, 0], cs.flank[m, 1], ".", ms=2, color=c, label=f"branch {'I' * br} points")
+    half = math.pi / cs.z
+    a = np.linspace(-half, half, 100)
+    for r, lab in ((cs.r_tip, "CS tip $r_{a2}$"), (cs.r_root, "CS root $r_{f2}$")):
+        ax.plot(r * np.sin(a), r * np.cos(a), "--", lw=0.6, label=lab)
+    ax.set_aspect("equal")
+    ax.set_xlim(-1.05 * cs.r_root * math.sin(half), 1.05 * cs.r_root * math.sin(half))
+    ax.set_ylim(cs.r_tip - 0.35, cs.r_root + 0.08)
+    ax.set_xlabel("$X_2$ (mm)")
+    ax.set_ylabel("$Y_2$ (mm)")
+    ax.set_title(f"{settings.get('design', '')}: CS tooth space and the FS tooth in mesh ({cs.settings['mapping']})")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig

@@ -1,0 +1,250 @@
+"""The flexspline double-circular-arc tooth (SPEC.md §3).
+
+The right flank is parameterised by arc length s from the tip A (s = 0) to the root D
+(s = l3): convex arc A→B, straight line B→C, concave arc C→D.  The outward unit normal is
+n1 = (cosθ, sinθ) on every segment.  Exact primitives (:class:`Arc`, :class:`Line`) are kept
+for the CAD; sampled points are vectorised over s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Union
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._dca import DcaGeometry
+from .params import Design, Tooth
+
+__all__ = ["Arc", "Line", "Segment", "FlexTooth", "flex_tooth", "SEGMENT_NAMES", "place_on_ring"]
+
+SEGMENT_NAMES = ("convex", "line", "concave")
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Arc:
+    """Circular arc from ``start`` through ``mid`` to ``end`` (mm), centre and radius kept exactly."""
+
+    center: Point
+    radius: float
+    start: Point
+    mid: Point
+    end: Point
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class Line:
+    start: Point
+    end: Point
+    label: str = ""
+
+
+Segment = Union[Arc, Line]  # noqa: UP007 - a runtime alias; X | Y needs 3.10 at runtime here too, kept explicit
+
+
+def _arc(center: Point, radius: float, t0: float, t1: float, label: str, sign: float = 1.0) -> Arc:
+    """Arc ``center + sign·radius·(cosθ, sinθ)`` for θ from t0 to t1."""
+
+    def pt(t: float) -> Point:
+        return (center[0] + sign * radius * math.cos(t), center[1] + sign * radius * math.sin(t))
+
+    return Arc(center, radius, pt(t0), pt(0.5 * (t0 + t1)), pt(t1), label)
+
+
+def _ring_arc(radius: float, r_m: float, a0: float, a1: float, label: str) -> Arc:
+    """Arc of a circle about the gear centre, in a tooth frame whose origin is at r_m.
+
+    ``a0``, ``a1`` are angles clockwise from the tooth axis (the frame's +y).
+    """
+
+    def pt(a: float) -> Point:
+        return (radius * math.sin(a), radius * math.cos(a) - r_m)
+
+    return Arc((0.0, -r_m), radius, pt(a0), pt(0.5 * (a0 + a1)), pt(a1), label)
+
+
+@dataclass(frozen=True)
+class FlexTooth:
+    """One flexspline tooth in its frame S1 (origin on the neutral line, y along the tooth axis).
+
+    Construct with :func:`flex_tooth`.  ``r_m`` is the neutral radius the tooth sits on when
+    undeformed; ``z`` the tooth count (fixes the tooth-space axis at ±π/z).
+    """
+
+    geometry: DcaGeometry
+    r_m: float
+    z: int
+
+    # ------------------------------------------------------------------ flank, vectorised
+    @property
+    def length(self) -> float:
+        """Arc length l3 of one flank, mm."""
+        return self.geometry.l3
+
+    def theta(self, s: ArrayLike) -> NDArray[np.float64]:
+        """Normal angle θ(s) (rad) of the right flank; n1 = (cosθ, sinθ)."""
+        g = self.geometry
+        s = np.asarray(s, dtype=float)
+        return np.where(
+            s < g.l1, g.theta_A - s / g.rho_a, np.where(s < g.l2, g.delta, g.delta + (s - g.l2) / g.rho_f)
+        )
+
+    def segment(self, s: ArrayLike) -> NDArray[np.int8]:
+        """Segment index of each s: 0 convex arc, 1 line, 2 concave arc."""
+        g = self.geometry
+        s = np.asarray(s, dtype=float)
+        return np.where(s < g.l1, 0, np.where(s < g.l2, 1, 2)).astype(np.int8)
+
+    def points(self, s: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Right-flank points and outward unit normals.
+
+        Parameters
+        ----------
+        s : (N,) array_like, mm, in [0, l3]
+
+        Returns
+        -------
+        xy : (N, 2) ndarray, mm, in S1
+        n : (N, 2) ndarray, unit outward normals
+        """
+        g = self.geometry
+        s = np.asarray(s, dtype=float)
+        th = self.theta(s)
+        c, sn = np.cos(th), np.sin(th)
+        seg = self.segment(s)
+        x = np.where(
+            seg == 0,
+            g.O_a[0] + g.rho_a * c,
+            np.where(seg == 1, g.B[0] + (s - g.l1) * math.sin(g.delta), g.O_f[0] - g.rho_f * c),
+        )
+        y = np.where(
+            seg == 0,
+            g.O_a[1] + g.rho_a * sn,
+            np.where(seg == 1, g.B[1] - (s - g.l1) * math.cos(g.delta), g.O_f[1] - g.rho_f * sn),
+        )
+        return np.stack([x, y], axis=-1), np.stack([c, sn], axis=-1)
+
+    def sample(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``n`` flank samples uniform in s, breakpoints B and C included: (s, xy, normals)."""
+        g = self.geometry
+        s = np.unique(np.concatenate([np.linspace(0.0, g.l3, n), [g.l1, g.l2]]))
+        xy, nn = self.points(s)
+        return s, xy, nn
+
+    def half_width(self, y: ArrayLike) -> NDArray[np.float64]:
+        """x of the right flank at height y (mm); the flank is a graph x(y) decreasing in y.
+
+        Outside [y_D, y_A] (beyond rounding) the value is NaN.
+        """
+        g = self.geometry
+        y = np.asarray(y, dtype=float)
+        tol = 1e-12 * max(1.0, abs(g.A[1]))
+        y = np.where((y < g.D[1]) & (y > g.D[1] - tol), g.D[1], np.where((y > g.A[1]) & (y < g.A[1] + tol), g.A[1], y))
+        with np.errstate(invalid="ignore"):
+            convex = g.O_a[0] + np.sqrt(g.rho_a**2 - (y - g.O_a[1]) ** 2)
+            line = g.B[0] + (g.B[1] - y) * math.tan(g.delta)
+            concave = g.O_f[0] - np.sqrt(g.rho_f**2 - (g.O_f[1] - y) ** 2)
+        out = np.where(y >= g.B[1], convex, np.where(y >= g.C[1], line, concave))
+        return np.where((y >= g.D[1]) & (y <= g.A[1]), out, np.nan)
+
+    # ------------------------------------------------------------------ exact primitives
+    def right_flank(self) -> list[Segment]:
+        """Exact segments of the right flank, tip A to root D."""
+        g = self.geometry
+        return [
+            _arc(g.O_a, g.rho_a, g.theta_A, g.delta, "convex"),
+            Line(g.B, g.C, "line"),
+            _arc(g.O_f, g.rho_f, g.delta, g.theta_D, "concave", sign=-1.0),
+        ]
+
+    @property
+    def tip_radius(self) -> float:
+        """Radius of the top-land circle (about the gear centre) through A, undeformed, mm."""
+        A = self.geometry.A
+        return math.hypot(A[0], self.r_m + A[1])
+
+    @property
+    def root_radius(self) -> float:
+        D = self.geometry.D
+        return math.hypot(D[0], self.r_m + D[1])
+
+    def outline(self) -> list[Segment]:
+        """One pitch of the undeformed flexspline outline in S1, counter-clockwise.
+
+        From the right tooth-space axis: root half-arc, right flank D→A, top land, left
+        flank A→D, root half-arc to the left tooth-space axis.  Top land and root arcs are
+        circles about the gear centre at (0, −r_m).
+        """
+        g = self.geometry
+        half = math.pi / self.z
+        aA = math.atan2(g.A[0], self.r_m + g.A[1])
+        aD = math.atan2(g.D[0], self.r_m + g.D[1])
+        right = self.right_flank()
+        segs: list[Segment] = [_ring_arc(self.root_radius, self.r_m, half, aD, "root")]
+        segs += [_reverse(s) for s in reversed(right)]
+        segs.append(_ring_arc(self.tip_radius, self.r_m, aA, -aA, "tip"))
+        segs += [_mirror(s) for s in right]
+        segs.append(_ring_arc(self.root_radius, self.r_m, -aD, -half, "root"))
+        return segs
+
+    def outline_points(self, n_flank: int = 200, n_arc: int = 16) -> NDArray[np.float64]:
+        """Sampled closed outline of one pitch in S1, (M, 2) mm, same order as :meth:`outline`."""
+        return np.concatenate([sample_segment(s, n_flank if s.label in SEGMENT_NAMES else n_arc) for s in self.outline()])
+
+    def ring_points(self, n_flank: int = 60, n_arc: int = 6) -> NDArray[np.float64]:
+        """The undeformed flexspline outline for all z teeth about the gear centre, (M, 2) mm.
+
+        S2-style convention of SPEC.md §2: +Y on the axis of tooth 0, angles clockwise.
+        """
+        one = self.outline_points(n_flank, n_arc)
+        return np.concatenate([place_on_ring(one, -2 * math.pi * j / self.z, self.r_m) for j in range(self.z)])
+
+
+def place_on_ring(xy: NDArray[np.float64], angle: float, r: float) -> NDArray[np.float64]:
+    """Map tooth-frame points to the gear frame: frame origin at radius r, rotated ``angle``
+    clockwise from +Y (SPEC.md §2 / M21 with β = γ = angle)."""
+    ca, sa = math.cos(angle), math.sin(angle)
+    x, y = xy[..., 0], xy[..., 1] + r
+    return np.stack([x * ca + y * sa, -x * sa + y * ca], axis=-1)
+
+
+def _reverse(seg: Segment) -> Segment:
+    if isinstance(seg, Line):
+        return Line(seg.end, seg.start, seg.label)
+    return Arc(seg.center, seg.radius, seg.end, seg.mid, seg.start, seg.label)
+
+
+def _mirror(seg: Segment) -> Segment:
+    def mx(p: Point) -> Point:
+        return (-p[0], p[1])
+
+    if isinstance(seg, Line):
+        return Line(mx(seg.start), mx(seg.end), seg.label)
+    return Arc(mx(seg.center), seg.radius, mx(seg.start), mx(seg.mid), mx(seg.end), seg.label)
+
+
+def sample_segment(seg: Segment, n: int) -> NDArray[np.float64]:
+    """``n`` points along a segment, start included, end excluded (so segments chain)."""
+    t = np.linspace(0.0, 1.0, n, endpoint=False)
+    if isinstance(seg, Line):
+        p0, p1 = np.asarray(seg.start), np.asarray(seg.end)
+        return p0 + t[:, None] * (p1 - p0)
+    c = np.asarray(seg.center)
+    a0 = math.atan2(seg.start[1] - c[1], seg.start[0] - c[0])
+    am = math.atan2(seg.mid[1] - c[1], seg.mid[0] - c[0])
+    a1 = math.atan2(seg.end[1] - c[1], seg.end[0] - c[0])
+    # sweep through mid: choose the direction in which mid lies between start and end
+    d1 = (am - a0) % (2 * math.pi)
+    d2 = (a1 - a0) % (2 * math.pi)
+    sweep = d2 if d1 <= d2 else d2 - 2 * math.pi
+    a = a0 + t * sweep
+    return c + seg.radius * np.stack([np.cos(a), np.sin(a)], axis=-1)
+
+
+def flex_tooth(design: Design, tooth: Tooth | None = None) -> FlexTooth:
+    """The flexspline tooth of ``design`` (validated on the design's construction)."""
+    return FlexTooth(design.geometry(tooth), design.r_m, design.gear.z_flex)
