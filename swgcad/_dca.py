@@ -111,39 +111,50 @@ def dca_violations(g: DcaGeometry) -> list[tuple[str, str]]:
     out: list[tuple[str, str]] = []
     mm = "{:.6g} mm".format
     if not g.h_a + g.e_a <= g.rho_a:
-        out.append((
-            "rho_convex",
-            f"the convex arc cannot reach the tip: need h_a + e_a <= rho_a, "
-            f"here {mm(g.h_a + g.e_a)} > {mm(g.rho_a)}; increase rho_convex or reduce addendum",
-        ))
+        out.append(
+            (
+                "rho_convex",
+                f"the convex arc cannot reach the tip: need h_a + e_a <= rho_a, "
+                f"here {mm(g.h_a + g.e_a)} > {mm(g.rho_a)}; increase rho_convex or reduce addendum",
+            )
+        )
     if not g.h_f + g.e_f <= g.rho_f:
-        out.append((
-            "rho_concave",
-            f"the concave arc cannot reach the root: need h_f + e_f <= rho_f, "
-            f"here {mm(g.h_f + g.e_f)} > {mm(g.rho_f)}; increase rho_concave",
-        ))
+        out.append(
+            (
+                "rho_concave",
+                f"the concave arc cannot reach the root: need h_f + e_f <= rho_f, "
+                f"here {mm(g.h_f + g.e_f)} > {mm(g.rho_f)}; increase rho_concave",
+            )
+        )
     if not g.theta_A >= g.delta:
-        out.append((
-            "addendum",
-            "the tip lies below the straight segment (theta_A < delta); "
-            "increase addendum or reduce line_height / line_position",
-        ))
+        out.append(
+            (
+                "addendum",
+                "the tip lies below the straight segment (theta_A < delta); "
+                "increase addendum or reduce line_height / line_position",
+            )
+        )
     if not g.theta_D >= g.delta:
-        out.append((
-            "clearance",
-            "the root lies above the straight segment (theta_D < delta); "
-            "increase clearance or reduce line_height",
-        ))
+        out.append(
+            (
+                "clearance",
+                "the root lies above the straight segment (theta_D < delta); increase clearance or reduce line_height",
+            )
+        )
     if not g.A[0] > 0:
-        out.append((
-            "rho_convex",
-            f"no top land: the flanks cross before the tip (x_A = {mm(g.A[0])} <= 0); "
-            "increase pitch_thickness or rho_convex, or reduce addendum",
-        ))
+        out.append(
+            (
+                "rho_convex",
+                f"no top land: the flanks cross before the tip (x_A = {mm(g.A[0])} <= 0); "
+                "increase pitch_thickness or rho_convex, or reduce addendum",
+            )
+        )
     if not g.D[0] <= g.half_pitch:
-        out.append((
-            "rho_concave",
-            f"the root arc crosses the tooth-space axis (x_D = {mm(g.D[0])} > pi*m/2 = "
-            f"{mm(g.half_pitch)}); reduce pitch_thickness or rho_concave",
-        ))
+        out.append(
+            (
+                "rho_concave",
+                f"the root arc crosses the tooth-space axis (x_D = {mm(g.D[0])} > pi*m/2 = "
+                f"{mm(g.half_pitch)}); reduce pitch_thickness or rho_concave",
+            )
+        )
     return out

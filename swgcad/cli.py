@@ -112,7 +112,9 @@ def cmd_conjugate(args: argparse.Namespace) -> int:
     save_figure(plot_conjugate_zones(results, tooth, {"design": design.name, "n_profile": settings["n_profile"],
                                                       "n_phi": settings["n_phi"]}),
                 out / "conjugate_zones", ("png", "svg"))  # fmt: skip
-    save_figure(plot_cs_profile(cs, tooth, kinematics(design, mapping=mapping), settings), out / "cs_profile", ("png", "svg"))
+    save_figure(
+        plot_cs_profile(cs, tooth, kinematics(design, mapping=mapping), settings), out / "cs_profile", ("png", "svg")
+    )
     print(f"conjugate zones: {design.name} (CS written for mapping '{mapping}' to {out})")
     cols = ["mapping", "branch", "s_min_mm", "s_max_mm", "phi1_min_deg", "phi1_max_deg", "points_on_cs", "g2_um"]
     print("  " + "  ".join(f"{c:>12}" for c in cols))
@@ -137,7 +139,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_profile)
     sc = sub.add_parser("conjugate", help="the conjugate circular spline, conjugate zones and their plot")
     _design_args(sc)
-    sc.add_argument("--mapping", choices=MAPPINGS, default=None, help="phi<->phi1 rule for the CS written (default: the design's)")
+    sc.add_argument(
+        "--mapping", choices=MAPPINGS, default=None, help="phi<->phi1 rule for the CS written (default: the design's)"
+    )
     sc.set_defaults(func=cmd_conjugate)
     return p
 

@@ -310,13 +310,19 @@ class CircularSpline:
             right = np.concatenate([right, top])
         left = right * np.array([-1.0, 1.0])  # tip → root
         root = arc(self.r_root, -th_root, th_root, 2 * n_arc)[1:-1]
-        parts = [arc(self.r_tip, -half, -th_tip, n_arc)[:-1], left, root, right[::-1], arc(self.r_tip, th_tip, half, n_arc)[1:]]
+        parts = [
+            arc(self.r_tip, -half, -th_tip, n_arc)[:-1],
+            left,
+            root,
+            right[::-1],
+            arc(self.r_tip, th_tip, half, n_arc)[1:],
+        ]
         return np.concatenate(parts)
 
     def ring_points(self, n_arc: int = 4) -> NDArray[np.float64]:
         """The closed CS outline for all z teeth (no repeated point), (M, 2) mm, S2."""
         one = self.outline_one(n_arc)[:-1]
-        a = -2 * math.pi * np.arange(self.z) / self.z
+        a = 2 * math.pi * np.arange(self.z) / self.z  # each pitch runs clockwise, so do the copies
         ca, sa = np.cos(a)[:, None], np.sin(a)[:, None]
         x, y = one[None, :, 0], one[None, :, 1]
         return np.stack([x * ca + y * sa, -x * sa + y * ca], axis=-1).reshape(-1, 2)
@@ -346,7 +352,9 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
     valid = in_window.copy()
     valid[in_window] = _on_boundary(kin, tooth, roots, P, in_window, grid_lo, grid_hi)
     if not valid.any():
-        raise ParameterError("design", design.name, "a tooth that meshes: no conjugate point lies between the CS tip and root circles")
+        raise ParameterError(
+            "design", design.name, "a tooth that meshes: no conjugate point lies between the CS tip and root circles"
+        )
     order = np.argsort(R[valid])
     flank = P[valid][order]
     zones = []

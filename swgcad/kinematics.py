@@ -73,7 +73,7 @@ class NeutralCurve:
         spec = np.fft.rfft(r) / n
         c = 2.0 * spec.real[: n // 2]
         c[0] /= 2.0
-        keep = np.nonzero(np.abs(c) > 1e-17 * r_m)[0]
+        keep = np.nonzero(np.abs(c) > 1e-14 * r_m)[0]  # the rest is FFT rounding noise
         c = c[: keep[-1] + 1]
         return cls(tuple(float(v) for v in c), "elliptical")
 

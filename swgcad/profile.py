@@ -89,9 +89,7 @@ class FlexTooth:
         """Normal angle θ(s) (rad) of the right flank; n1 = (cosθ, sinθ)."""
         g = self.geometry
         s = np.asarray(s, dtype=float)
-        return np.where(
-            s < g.l1, g.theta_A - s / g.rho_a, np.where(s < g.l2, g.delta, g.delta + (s - g.l2) / g.rho_f)
-        )
+        return np.where(s < g.l1, g.theta_A - s / g.rho_a, np.where(s < g.l2, g.delta, g.delta + (s - g.l2) / g.rho_f))
 
     def segment(self, s: ArrayLike) -> NDArray[np.int8]:
         """Segment index of each s: 0 convex arc, 1 line, 2 concave arc."""
@@ -193,7 +191,9 @@ class FlexTooth:
 
     def outline_points(self, n_flank: int = 200, n_arc: int = 16) -> NDArray[np.float64]:
         """Sampled closed outline of one pitch in S1, (M, 2) mm, same order as :meth:`outline`."""
-        return np.concatenate([sample_segment(s, n_flank if s.label in SEGMENT_NAMES else n_arc) for s in self.outline()])
+        return np.concatenate(
+            [sample_segment(s, n_flank if s.label in SEGMENT_NAMES else n_arc) for s in self.outline()]
+        )
 
     def ring_points(self, n_flank: int = 60, n_arc: int = 6) -> NDArray[np.float64]:
         """The undeformed flexspline outline for all z teeth about the gear centre, (M, 2) mm.

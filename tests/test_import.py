@@ -24,5 +24,7 @@ def test_kernel_only_in_cad_package():
 
     root = pathlib.Path(__file__).resolve().parents[1] / "swgcad"
     pat = re.compile(r"^\s*(from|import)\s+(cadquery|build123d|OCP)\b", re.M)
-    offenders = [str(p) for p in root.rglob("*.py") if "cad" not in p.relative_to(root).parts[:1] and pat.search(p.read_text())]
+    offenders = [
+        str(p) for p in root.rglob("*.py") if "cad" not in p.relative_to(root).parts[:1] and pat.search(p.read_text())
+    ]
     assert offenders == []

@@ -97,7 +97,8 @@ def test_presets_are_the_seed_table():
 @pytest.mark.parametrize("suffix", [".toml", ".json"])
 def test_round_trip_is_exact(tmp_path, suffix):
     d = preset("paper-optimized").with_(
-        name="rt", **{"tooth.pitch_thickness": math.pi / 2 + 1e-13, "analysis.cs": "dca", "analysis.design_mapping": "classical"}
+        name="rt",
+        **{"tooth.pitch_thickness": math.pi / 2 + 1e-13, "analysis.cs": "dca", "analysis.design_mapping": "classical"},
     )
     d = d.with_(analysis=Analysis(cs="dca", cs_tooth=Tooth(addendum=0.6 + 1e-15), flank_allowance_um=0.3))
     p = save_design(d, tmp_path / f"d{suffix}")

@@ -1,0 +1,22 @@
+"""Speed targets (run by ``make bench``; not part of ``make test``)."""
+
+import pytest
+
+from swgcad.conjugate import solve
+from swgcad.params import preset
+
+pytestmark = pytest.mark.benchmark
+
+
+@pytest.mark.parametrize("name", ["paper-initial", "paper-optimized"])
+def test_bench_conjugate_solve(benchmark, name):
+    """Issue 3: full conjugate solve, ≥ 1000 profile points, ≤ 20 ms median on one core."""
+    d = preset(name)
+    cs = benchmark(solve, d)
+    assert cs.settings["n_profile"] >= 1000
+    assert benchmark.stats.stats.median <= 0.020
+
+
+def test_bench_conjugate_solve_elliptical(benchmark):
+    d = preset("paper-initial").with_(**{"wave_generator.shape": "elliptical"})
+    benchmark(solve, d)
