@@ -31,9 +31,10 @@ def test_cadquery_solid_in_build123d_and_back():
     back = to_cadquery(cut)
     assert isinstance(back, cq.Shape) and back.isValid()
     assert back.Volume() == pytest.approx(cut.volume, rel=1e-12)
-    # and cadquery can keep working on it
-    again = cq.Workplane().add(back).faces(">Z").workplane().hole(3)
-    assert again.val().isValid() and again.val().Volume() < back.Volume()
+    # and cadquery can keep working on it: remove z in [4, 5]
+    again = cq.Workplane().add(back).cut(cq.Workplane().box(30, 30, 1).translate((0, 0, 4.5))).val()
+    assert again.isValid()
+    assert again.Volume() == pytest.approx(3.141592653589793 * 36 * 1.5, rel=1e-9)
 
 
 def test_not_a_shape_is_a_type_error():
