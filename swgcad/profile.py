@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -43,7 +42,7 @@ class Line:
     label: str = ""
 
 
-Segment = Union[Arc, Line]  # noqa: UP007 - a runtime alias; X | Y needs 3.10 at runtime here too, kept explicit
+Segment = Arc | Line
 
 
 def _arc(center: Point, radius: float, t0: float, t1: float, label: str, sign: float = 1.0) -> Arc:
