@@ -118,7 +118,7 @@ def plot_conjugate_zones(results: dict[str, Any], tooth, settings: dict[str, Any
                     label=f"branch {'I' * br if br < 3 else br}: not on the CS")  # fmt: skip
         for x, lab in ((g.l1, "B"), (g.l2, "C")):
             ax.axvline(x, color="0.6", lw=0.7, ls=":")
-            ax.text(x, ax.get_ylim()[1] if False else 0, f" {lab}", fontsize=7, color="0.4", va="bottom")
+            ax.text(x, 0, f" {lab}", fontsize=7, color="0.4", va="bottom")
         ax.set_title(f"mapping: {name}")
         ax.set_xlabel("s (mm, from the tip A)")
         ax.grid(alpha=0.3)
