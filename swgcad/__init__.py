@@ -45,8 +45,8 @@ __all__ = [
     "save_design",
     "design_from_dict",
     "flex_tooth",
-    "kinematics",
-    "conjugate",
+    "wave_kinematics",
+    "circular_spline",
 ]
 
 
@@ -57,14 +57,16 @@ def flex_tooth(design: Design) -> FlexTooth:
     return _ft(design)
 
 
-def kinematics(design: Design, **kw: Any):
+# The facade functions are named unlike the submodules: importing ``swgcad.conjugate`` binds the
+# module as an attribute of the package and would shadow a function of the same name.
+def wave_kinematics(design: Design, **kw: Any):
     """Wave-generator kinematics of ``design`` (SPEC.md §4); see :func:`swgcad.kinematics.kinematics`."""
     from .kinematics import kinematics as _k
 
     return _k(design, **kw)
 
 
-def conjugate(design: Design, *, mapping: str | None = None, shape: str | None = None) -> CircularSpline:
+def circular_spline(design: Design, *, mapping: str | None = None, shape: str | None = None) -> CircularSpline:
     """The conjugate circular spline of ``design`` (SPEC.md §5, §6)."""
     from .conjugate import solve
 

@@ -103,10 +103,13 @@ def dca_geometry(
     )  # fmt: skip
 
 
-def dca_violations(g: DcaGeometry) -> list[tuple[str, str]]:
+def dca_violations(g: DcaGeometry, r_m: float | None = None, z: int | None = None) -> list[tuple[str, str]]:
     """The SPEC.md §3 validity bounds this geometry breaks, as (field, explanation) pairs.
 
-    ``field`` is the tooth coefficient a designer would change first.
+    ``field`` is the tooth coefficient a designer would change first.  Given the neutral radius
+    ``r_m`` and tooth count ``z``, also the ring bound that SPEC's x_D ≤ πm/2 approximates: on
+    the ring the root corner D must lie before the tooth-space axis, atan2(x_D, r_m + y_D) ≤ π/z
+    (x_D ≤ πm/2 alone lets the root arcs of neighbouring teeth overlap on small rings).
     """
     out: list[tuple[str, str]] = []
     mm = "{:.6g} mm".format
@@ -141,11 +144,11 @@ def dca_violations(g: DcaGeometry) -> list[tuple[str, str]]:
                 "the root lies above the straight segment (theta_D < delta); increase clearance or reduce line_height",
             )
         )
-    if not g.A[0] > 0:
+    if not g.A[0] >= 0.01 * g.m:  # SPEC says x_A > 0; a knife-edge tip of 1e-16 mm is no tooth either
         out.append(
             (
                 "rho_convex",
-                f"no top land: the flanks cross before the tip (x_A = {mm(g.A[0])} <= 0); "
+                f"no top land: half top land x_A = {mm(g.A[0])} < 0.01*m = {mm(0.01 * g.m)}; "
                 "increase pitch_thickness or rho_convex, or reduce addendum",
             )
         )
@@ -155,6 +158,15 @@ def dca_violations(g: DcaGeometry) -> list[tuple[str, str]]:
                 "rho_concave",
                 f"the root arc crosses the tooth-space axis (x_D = {mm(g.D[0])} > pi*m/2 = "
                 f"{mm(g.half_pitch)}); reduce pitch_thickness or rho_concave",
+            )
+        )
+    if r_m is not None and z is not None and not math.atan2(g.D[0], r_m + g.D[1]) <= math.pi / z:
+        out.append(
+            (
+                "pitch_thickness",
+                f"the root corner passes the tooth-space axis on the ring (angle "
+                f"{math.degrees(math.atan2(g.D[0], r_m + g.D[1])):.4g} deg > 180/z = {180 / z:.4g} deg); "
+                "reduce pitch_thickness or rho_concave",
             )
         )
     return out

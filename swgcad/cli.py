@@ -89,8 +89,16 @@ def cmd_conjugate(args: argparse.Namespace) -> int:
     design = _load(args)
     out = _out_dir(args, design)
     mapping = args.mapping or design.analysis.mapping
-    results = {m: solve(design, mapping=m) for m in MAPPINGS}
-    cs = results[mapping]
+    cs = solve(design, mapping=mapping)  # the one written: its failure is the command's failure
+    results = {mapping: cs}
+    failed: dict[str, str] = {}
+    for m in MAPPINGS:  # the others only fill the comparison table
+        if m != mapping:
+            try:
+                results[m] = solve(design, mapping=m)
+            except SwgcadError as err:
+                failed[m] = str(err)
+    results = {m: results[m] for m in MAPPINGS if m in results}
     settings = dict(cs.settings)
     comments = [f"{k}={v}" for k, v in settings.items()]
     one = cs.outline_one(24)
@@ -120,6 +128,8 @@ def cmd_conjugate(args: argparse.Namespace) -> int:
     print("  " + "  ".join(f"{c:>12}" for c in cols))
     for r in rows:
         print("  " + "  ".join(f"{_cell(r[c]):>12}" for c in cols))
+    for m, why in failed.items():
+        print(f"  {m:>12}  no CS: {why}")
     return 0
 
 

@@ -46,7 +46,8 @@ class Roots:
     ----------
     index : index into the sampled s of each root
     phi1 : the root, rad
-    branch : 1 for branch I (the root nearest the major axis for that s), 2 for II, 3 … further
+    branch : roots of one s numbered in increasing φ1: 1 = branch I (nearest the major axis on the
+        engaging side), 2 = branch II, 3 … further
     """
 
     index: NDArray[np.intp]
@@ -65,7 +66,7 @@ def find_roots(kin: Kinematics, xy: NDArray[np.float64], n: NDArray[np.float64],
     """
     step = math.pi / (n_grid - 1)
     k0, k1 = math.floor((lo + math.pi / 2) / step), math.ceil((hi + math.pi / 2) / step)
-    grid = -math.pi / 2 + step * np.arange(k0, k1 + 1)
+    grid = np.clip(-math.pi / 2 + step * np.arange(max(k0, 0), min(k1, n_grid - 1) + 1), -math.pi / 2, math.pi / 2)
     dbeta, a, b = kin.rates(grid)
     c = n[:, 0] * xy[:, 1] - n[:, 1] * xy[:, 0]
     F = np.stack([dbeta, a, b], axis=1) @ np.stack([c, n[:, 0], n[:, 1]], axis=0)  # (N_φ, N_s)
@@ -74,7 +75,6 @@ def find_roots(kin: Kinematics, xy: NDArray[np.float64], n: NDArray[np.float64],
     lo, hi = grid[i], grid[i + 1]
     flo, fhi = F[i, j], F[i + 1, j]
     root = _refine(kin, xy[j], n[j], lo, hi, flo, fhi)
-    # exact zeros on the grid (rare) are roots too; a zero is also a "sign change", keep once
     order = np.lexsort((root, j))
     j, root = j[order], root[order]
     first = np.r_[True, j[1:] != j[:-1]]
@@ -131,7 +131,7 @@ def cs_radii(design: Design) -> tuple[float, float]:
 
 
 def covering_depth(kin: Kinematics, tooth: FlexTooth, P: NDArray[np.float64], poses: NDArray[np.float64]):
-    """How deep (mm, along x1 in S1) each S2 point lies inside the right half of the tooth
+    """How deep (mm, along x1 in S1) each S2 point lies inside the tooth
     posed at each φ1 of ``poses``: shape (len(P), len(poses)); negative = outside.
 
     ``poses`` is (K,) for the same poses for every point, or (len(P), K).  Below the root
@@ -145,7 +145,7 @@ def covering_depth(kin: Kinematics, tooth: FlexTooth, P: NDArray[np.float64], po
     y = dx * sb + dy * cb
     g = tooth.geometry
     w = tooth.half_width(np.clip(y, g.D[1], g.A[1]))
-    return np.where(y <= g.A[1], w - x, -np.inf)
+    return np.where(y <= g.A[1], w - np.abs(x), -np.inf)  # the tooth is symmetric
 
 
 def max_covering_depth(kin: Kinematics, tooth: FlexTooth, P: NDArray[np.float64], lo: float, hi: float,
@@ -175,9 +175,14 @@ def max_covering_depth(kin: Kinematics, tooth: FlexTooth, P: NDArray[np.float64]
 def _monotone_pieces(R: NDArray[np.float64], gap: NDArray[np.bool_]) -> list[slice]:
     """Split a sampled curve into runs with monotone R, also breaking where ``gap`` (len-1) is set."""
     d = np.sign(np.diff(R))
-    brk = gap | np.r_[False, d[1:] * d[:-1] < 0]
-    cuts = np.r_[0, np.nonzero(brk)[0] + 1, len(R)]
-    return [slice(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if b - a >= 1]
+    turn = np.nonzero(np.r_[False, d[1:] * d[:-1] < 0] & ~gap)[0]  # sample turn+1 is an extremum
+    hole = np.nonzero(gap)[0]
+    pieces, start = [], 0
+    for k, kind in sorted([(int(t) + 1, "turn") for t in turn] + [(int(h) + 1, "gap") for h in hole]):
+        pieces.append(slice(start, k + 1 if kind == "turn" else k))  # a turning sample ends one piece
+        start = k  # ... and starts the next, so the segment across the turn is kept
+    pieces.append(slice(start, len(R)))
+    return [p for p in pieces if p.stop - p.start >= 1]
 
 
 def _outermost(R: NDArray[np.float64], curves: list[tuple[NDArray[np.float64], NDArray[np.float64]]]):
@@ -211,14 +216,17 @@ def _pose_window(kin: Kinematics, tooth: FlexTooth, r_tip: float) -> tuple[float
     return -hi, hi
 
 
-def _on_boundary(kin, tooth, roots: Roots, P, in_window, lo: float, hi: float) -> NDArray[np.bool_]:
-    """Which in-window conjugate points lie on the boundary of the swept region (SPEC.md §5).
+def _on_boundary(kin, tooth, roots: Roots, P, in_window, lo: float, hi: float, r_tip: float, r_root: float):
+    """Which in-window conjugate points lie on the boundary of the swept region (SPEC.md §5),
+    and the corner-trajectory points that complete that boundary.
 
     At each radius R the right CS flank is the largest polar angle Θ the right FS flank reaches
     over all poses.  That maximum is attained at an envelope point (a root of the meshing
     equation, any branch) or on the trajectory of a flank end (tip corner A, root corner D).
     So the boundary is the outermost of: every branch curve (split into runs monotone in R)
-    and the two corner trajectories.  A point is valid if it is within BOUNDARY_TOL_MM of it.
+    and the two corner trajectories.  A point is on it if within BOUNDARY_TOL_MM.
+
+    Returns (valid mask over the in-window points, (K, 2) corner points on the boundary).
     """
     R = np.hypot(P[:, 0], P[:, 1])
     T = np.arctan2(P[:, 0], P[:, 1])
@@ -229,15 +237,24 @@ def _on_boundary(kin, tooth, roots: Roots, P, in_window, lo: float, hi: float) -
         for sl in _monotone_pieces(R[idx], gap):
             curves.append((R[idx][sl], T[idx][sl]))
     g = tooth.geometry
-    poses = np.linspace(lo, hi, 721)
+    poses = np.linspace(lo, hi, 4001)
+    corners = []
     for corner in (g.A, g.D):
         Q = kin.transform(poses, np.asarray(corner)[None, :])
+        corners.append(Q)
         Rq, Tq = np.hypot(Q[:, 0], Q[:, 1]), np.arctan2(Q[:, 0], Q[:, 1])
         for sl in _monotone_pieces(Rq, np.zeros(len(Rq) - 1, bool)):
             curves.append((Rq[sl], Tq[sl]))
     Rw, Tw = R[in_window], T[in_window]
-    outer = _outermost(Rw, curves)
-    return Rw * (outer - Tw) <= BOUNDARY_TOL_MM
+    valid = Rw * (_outermost(Rw, curves) - Tw) <= BOUNDARY_TOL_MM
+    Q = np.concatenate(corners)
+    Rq, Tq = np.hypot(Q[:, 0], Q[:, 1]), np.arctan2(Q[:, 0], Q[:, 1])
+    inw = (Rq >= r_tip) & (Rq <= r_root)
+    on = np.zeros(len(Q), bool)
+    on[inw] = Rq[inw] * (_outermost(Rq[inw], curves) - Tq[inw]) <= BOUNDARY_TOL_MM
+    # a corner point strictly between two conjugate points on the boundary adds nothing, but
+    # where the conjugate flank stops short (a gap in R), the corner trajectory is the CS
+    return valid, Q[on]
 
 
 @dataclass(frozen=True)
@@ -263,8 +280,9 @@ class CircularSpline:
         root found (valid or not)
     points, normals : (M, 2) the conjugate points r2 = M21(φ1*)·r1(s) and normals n2, mm
     valid : (M,) bool, True where the point is a real CS point (SPEC.md §5 validity rule)
-    flank : (K, 2) the right CS flank: valid points ordered by radius, mm
+    flank : (K, 2) the right CS flank: valid conjugate points ordered by radius, mm
     flank_normals : (K, 2) their normals (pointing from FS material into the CS)
+    flank_branch : (K,) branch of each flank point
     r_tip, r_root : CS tip and root radii r_a2, r_f2, mm
     settings : every setting that produced this result (SPEC.md §9)
     """
@@ -334,11 +352,30 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
     Roots of the meshing equation for ``analysis.n_profile`` flank samples, CS points by M21,
     validity by the swept-region test (SPEC.md §5) and the radial window [r_a2, r_f2] (§6).
     """
+    a = design.analysis
+    if mapping is None:
+        mapping = a.design_mapping or a.mapping
+    if shape is None:
+        shape = a.design_shape or design.wave_generator.shape
     kin = kinematics(design, mapping=mapping, shape=shape)
     tooth = flex_tooth(design)
-    a = design.analysis
     s, xy, nn = tooth.sample(a.n_profile)
     r_tip, r_root = cs_radii(design)
+    g = tooth.geometry
+    r_major = float(kin.curve.r(np.array(0.0)))
+    if r_major + g.D[1] >= r_tip:
+        raise ParameterError(
+            "wave_generator.deflection", design.wave_generator.deflection,
+            f"a tooth that meshes without root interference: at the major axis the FS root land "
+            f"(r = {r_major + g.D[1]:.6g} mm) reaches the CS tip circle r_a2 = {r_tip:.6g} mm; "
+            "reduce deflection or addendum",
+        )  # fmt: skip
+    if r_major + g.A[1] >= r_root:
+        raise ParameterError(
+            "wave_generator.deflection", design.wave_generator.deflection,
+            f"a tooth that meshes with tip clearance: at the major axis the FS tip (r = {r_major + g.A[1]:.6g} mm) "
+            f"reaches the CS root circle r_f2 = {r_root:.6g} mm; reduce deflection or increase clearance",
+        )  # fmt: skip
     grid_lo, grid_hi = _pose_window(kin, tooth, r_tip)
     roots = find_roots(kin, xy, nn, a.n_phi, grid_lo, grid_hi)
     if roots.phi1.size == 0:
@@ -350,13 +387,17 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
     R = np.hypot(P[:, 0], P[:, 1])
     in_window = (R >= r_tip - 1e-12) & (R <= r_root + 1e-12)
     valid = in_window.copy()
-    valid[in_window] = _on_boundary(kin, tooth, roots, P, in_window, grid_lo, grid_hi)
+    valid[in_window], corner_pts = _on_boundary(kin, tooth, roots, P, in_window, grid_lo, grid_hi, r_tip, r_root)
     if not valid.any():
         raise ParameterError(
             "design", design.name, "a tooth that meshes: no conjugate point lies between the CS tip and root circles"
         )
-    order = np.argsort(R[valid])
+    # Known limit: where the conjugate flank stops short of the tip circle, the swept boundary
+    # there is a corner trajectory; the outline closes it with a radial step (README, issue 3 note).
+    order = np.argsort(np.hypot(P[valid, 0], P[valid, 1]))
     flank = P[valid][order]
+    flank_branch = roots.branch[valid][order]
+    flank_normals = N[valid][order]
     zones = []
     for br in np.unique(roots.branch):
         m = roots.branch == br
@@ -381,10 +422,14 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
         "r_m_mm": kin.r_m,
         "u0_mm": kin.u0,
         "l_w_um": kin.l_w * 1e3,
+        "corner_points_on_boundary_not_in_flank": int(len(corner_pts)),
+        # stored with the design for the backlash analysis (SPEC §7); the envelope solve ignores them
+        "analysis_cs": a.cs,
+        "analysis_flank_allowance_um": a.flank_allowance_um,
         "elongation_per_quarter_um": kin.elongation_per_quarter * 1e3,
     }
     return CircularSpline(
         s=s[roots.index], phi1=roots.phi1, branch=roots.branch, points=P, normals=N, valid=valid,
-        flank=flank, flank_normals=N[valid][order], flank_branch=roots.branch[valid][order],
+        flank=flank, flank_normals=flank_normals, flank_branch=flank_branch,
         r_tip=r_tip, r_root=r_root, z=design.gear.z_circ, zones=tuple(zones), settings=settings,
     )  # fmt: skip

@@ -227,10 +227,23 @@ class Design:
         for fname, typ in (("gear", Gear), ("tooth", Tooth), ("wave_generator", WaveGenerator), ("analysis", Analysis)):
             if not isinstance(getattr(self, fname), typ):
                 raise ParameterError(fname, getattr(self, fname), f"a {typ.__name__}")
+        bore_min = self.r_m - self.u0 - self.gear.rim_mm / 2
+        if not bore_min > 0:
+            raise ParameterError(
+                "wave_generator.deflection", self.wave_generator.deflection,
+                f"a deflection that leaves a bore: r_m - u0 - t/2 = {bore_min:.6g} mm must be > 0 "
+                f"(r_m = {self.r_m:.6g} mm); reduce deflection or rim, or add teeth",
+            )  # fmt: skip
+        a = self.analysis
+        if a.n_phi * a.n_profile > 20_000_000:
+            raise ParameterError(
+                "analysis.n_phi", a.n_phi,
+                f"n_phi * n_profile <= 2e7 (here {a.n_phi * a.n_profile:.3g}); the defaults are 1441 and 1200",
+            )  # fmt: skip
         for label, tooth in (("tooth", self.tooth), ("analysis.cs_tooth", self.analysis.cs_tooth)):
             if tooth is None:
                 continue
-            bad = dca_violations(self.geometry(tooth))
+            bad = dca_violations(self.geometry(tooth), r_m=self.r_m, z=self.gear.z_flex)
             if bad:
                 fname, why = bad[0]
                 raise ParameterError(f"{label}.{fname}", getattr(tooth, fname), why)
@@ -348,6 +361,8 @@ def load_design(path: str | Path) -> Design:
         text = p.read_text(encoding="utf-8")
     except OSError as err:
         raise ParameterError("params file", str(p), f"a readable file ({err.strerror})") from err
+    except UnicodeDecodeError as err:
+        raise ParameterError("params file", str(p), f"a UTF-8 text file ({err.reason} at byte {err.start})") from err
     try:
         data = tomllib.loads(text) if p.suffix.lower() == ".toml" else json.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as err:

@@ -142,9 +142,9 @@ class FlexTooth:
         tol = 1e-12 * max(1.0, abs(g.A[1]))
         y = np.where((y < g.D[1]) & (y > g.D[1] - tol), g.D[1], np.where((y > g.A[1]) & (y < g.A[1] + tol), g.A[1], y))
         with np.errstate(invalid="ignore"):
-            convex = g.O_a[0] + np.sqrt(g.rho_a**2 - (y - g.O_a[1]) ** 2)
+            convex = g.O_a[0] + np.sqrt(np.maximum(g.rho_a**2 - (y - g.O_a[1]) ** 2, 0.0))
             line = g.B[0] + (g.B[1] - y) * math.tan(g.delta)
-            concave = g.O_f[0] - np.sqrt(g.rho_f**2 - (g.O_f[1] - y) ** 2)
+            concave = g.O_f[0] - np.sqrt(np.maximum(g.rho_f**2 - (g.O_f[1] - y) ** 2, 0.0))
         out = np.where(y >= g.B[1], convex, np.where(y >= g.C[1], line, concave))
         return np.where((y >= g.D[1]) & (y <= g.A[1]), out, np.nan)
 

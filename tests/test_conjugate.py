@@ -202,3 +202,27 @@ def test_no_mesh_is_a_clear_error():
 def test_unknown_mapping_is_a_clear_error():
     with pytest.raises(ParameterError, match="mapping"):
         solve(preset("paper-initial"), mapping="nope")
+
+
+@pytest.mark.parametrize("changes", [{}, {"gear.z_flex": 100, "gear.z_circ": 102}, {"gear.module_mm": 1.0}])
+def test_cs_outline_never_cuts_into_the_swept_region(changes):
+    """Every point of the CS outline (flank, tip arcs, root step) is outside the FS tooth in
+    every pose, for designs whose conjugate flank reaches the tip circle (see README limits)."""
+    d = preset("paper-initial").with_(**changes)
+    cs = solve(d)
+    one = cs.outline_one(24)
+    k, t = kinematics(d), flex_tooth(d)
+    depth = max_covering_depth(k, t, one, -math.pi / 2, math.pi / 2, n_grid=3000)
+    assert depth.max() <= 2e-6, f"covered by {depth.max() * 1e3:.4f} µm"
+
+
+def test_root_interference_is_a_clear_error():
+    d = preset("paper-initial").with_(**{"wave_generator.deflection": 1.5})
+    with pytest.raises(ParameterError, match="root land"):
+        solve(d)
+
+
+def test_design_mapping_generates_the_cs():
+    d = preset("paper-initial").with_(**{"analysis.design_mapping": "classical"})
+    cs = solve(d)
+    assert cs.settings["mapping"] == "classical"

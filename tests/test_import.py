@@ -12,7 +12,7 @@ def test_import_is_light():
 
 
 def test_library_is_silent():
-    code = "import swgcad; d = swgcad.preset('paper-initial'); cs = swgcad.conjugate(d)"
+    code = "import swgcad; d = swgcad.preset('paper-initial'); cs = swgcad.circular_spline(d)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout == "" and out.stderr == ""
 

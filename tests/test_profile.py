@@ -138,8 +138,10 @@ def test_outline_symmetric_closed_no_nan(gear, tooth):
     xw = t.half_width(y)
     assert np.all(np.isfinite(xw))
     s = np.linspace(0, g.l3, 400)
-    xy, _ = t.points(s)
-    np.testing.assert_allclose(t.half_width(xy[:, 1]), xy[:, 0], atol=1e-9)
+    xy, n = t.points(s)
+    # x(y) is ill-conditioned where the flank turns horizontal (θ_A → 90°): skip those samples
+    ok = n[:, 0] > 1e-3
+    np.testing.assert_allclose(t.half_width(xy[ok, 1]), xy[ok, 0], atol=1e-9)
 
 
 @settings(max_examples=100, deadline=None)
