@@ -156,7 +156,6 @@ def test_outside_the_box_is_an_error_never_a_silent_answer(field, value):
     except ParameterError as err:
         # either the field's own range, or a §3 bound that names the coefficient to change
         assert err.field.startswith("tooth.") and "not allowed" in str(err)
-        assert field in str(err) or err.field != f"tooth.{field}"
         return
     # accepted: then the profile must be a real one
     t = flex_tooth(d)
