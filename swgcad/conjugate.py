@@ -216,45 +216,89 @@ def _pose_window(kin: Kinematics, tooth: FlexTooth, r_tip: float) -> tuple[float
     return -hi, hi
 
 
-def _on_boundary(kin, tooth, roots: Roots, P, in_window, lo: float, hi: float, r_tip: float, r_root: float):
-    """Which in-window conjugate points lie on the boundary of the swept region (SPEC.md §5),
-    and the corner-trajectory points that complete that boundary.
+def _corner_trajectories(kin: Kinematics, tooth: FlexTooth, lo: float, hi: float, n: int = 4001):
+    """Trajectories in S2 of A, D (where the flank ends) and B, C (where its curvature jumps, so
+    the roots jump too): (4·n, 2) points and their runs monotone in R as (R, Θ) curves."""
+    g = tooth.geometry
+    poses = np.linspace(lo, hi, n)
+    Q = kin.transform(poses[None, :], np.asarray([g.A, g.B, g.C, g.D])[:, None, :])  # (4, n, 2)
+    curves = []
+    for q in Q:
+        Rq, Tq = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 0], q[:, 1])
+        curves += [(Rq[sl], Tq[sl]) for sl in _monotone_pieces(Rq, np.zeros(len(Rq) - 1, bool))]
+    return Q.reshape(-1, 2), curves
+
+
+def _on_boundary(roots: Roots, P, in_window, corner_curves: list):
+    """Which in-window conjugate points lie on the boundary of the swept region (SPEC.md §5).
 
     At each radius R the right CS flank is the largest polar angle Θ the right FS flank reaches
     over all poses.  That maximum is attained at an envelope point (a root of the meshing
-    equation, any branch) or on the trajectory of a flank end (tip corner A, root corner D).
-    So the boundary is the outermost of: every branch curve (split into runs monotone in R)
-    and the two corner trajectories.  A point is on it if within BOUNDARY_TOL_MM.
+    equation, any branch) or on the trajectory of A, B, C or D.  So the boundary is the
+    outermost of every branch curve (split into runs monotone in R) and those trajectories.
+    A point is on it if within BOUNDARY_TOL_MM.
 
-    Returns (valid mask over the in-window points, (K, 2) corner points on the boundary).
+    Returns (valid mask over the in-window points, all curves used).
     """
     R = np.hypot(P[:, 0], P[:, 1])
     T = np.arctan2(P[:, 0], P[:, 1])
-    curves = []
+    curves = list(corner_curves)
     for br in np.unique(roots.branch):
         idx = np.nonzero(roots.branch == br)[0]  # ordered by s
         gap = np.diff(roots.index[idx]) > 1
         for sl in _monotone_pieces(R[idx], gap):
             curves.append((R[idx][sl], T[idx][sl]))
-    g = tooth.geometry
-    poses = np.linspace(lo, hi, 4001)
-    corners = []
-    for corner in (g.A, g.D):
-        Q = kin.transform(poses, np.asarray(corner)[None, :])
-        corners.append(Q)
-        Rq, Tq = np.hypot(Q[:, 0], Q[:, 1]), np.arctan2(Q[:, 0], Q[:, 1])
-        for sl in _monotone_pieces(Rq, np.zeros(len(Rq) - 1, bool)):
-            curves.append((Rq[sl], Tq[sl]))
     Rw, Tw = R[in_window], T[in_window]
     valid = Rw * (_outermost(Rw, curves) - Tw) <= BOUNDARY_TOL_MM
-    Q = np.concatenate(corners)
+    return valid, curves
+
+
+def _corner_fill(Q, curves: list, flank: NDArray[np.float64], r_tip: float, r_root: float) -> NDArray[np.float64]:
+    """Points of the A/B/C/D trajectories ``Q`` that complete the swept boundary.
+
+    Between two branches (at a fold) or below the last conjugate point the boundary is such a
+    trajectory.  A trajectory point is kept if it lies outside the polyline through the valid
+    conjugate points ``flank`` (or beyond its radial range) and is the outermost of all
+    ``curves`` at its radius.  Returns (K, 2) points, mm.
+    """
     Rq, Tq = np.hypot(Q[:, 0], Q[:, 1]), np.arctan2(Q[:, 0], Q[:, 1])
+    Rf, Tf = np.hypot(flank[:, 0], flank[:, 1]), np.arctan2(flank[:, 0], flank[:, 1])
     inw = (Rq >= r_tip) & (Rq <= r_root)
-    on = np.zeros(len(Q), bool)
-    on[inw] = Rq[inw] * (_outermost(Rq[inw], curves) - Tq[inw]) <= BOUNDARY_TOL_MM
-    # a corner point strictly between two conjugate points on the boundary adds nothing, but
-    # where the conjugate flank stops short (a gap in R), the corner trajectory is the CS
-    return valid, Q[on]
+    in_range = (Rq >= Rf[0]) & (Rq <= Rf[-1])
+    beyond = Rq * (Tq - np.interp(Rq, Rf, Tf)) > BOUNDARY_TOL_MM
+    outer = Rq * (_outermost(Rq, curves) - Tq) <= BOUNDARY_TOL_MM
+    return Q[inw & outer & np.where(in_range, beyond, True)]
+
+
+def _strictly_receding(flank: NDArray[np.float64], branch: NDArray[np.int8]) -> NDArray[np.bool_]:
+    """Mask that drops trajectory points (branch 0) which would make Θ non-decreasing along the
+    radius-ordered flank.  This happens only where the tip-corner trajectory turns in R (at the
+    apex), by ≤ 0.02 µm; the flank must stay a graph Θ(R) for the outline and the CAD."""
+    keep = np.ones(len(flank), bool)
+    T = np.arctan2(flank[:, 0], flank[:, 1])
+    while True:
+        idx = np.nonzero(keep)[0]
+        bad = idx[1:][(np.diff(T[idx]) >= 0) & (branch[idx[1:]] == 0)]
+        bad_prev = idx[:-1][(np.diff(T[idx]) >= 0) & (branch[idx[1:]] != 0) & (branch[idx[:-1]] == 0)]
+        if bad.size == 0 and bad_prev.size == 0:
+            return keep
+        keep[bad] = False
+        keep[bad_prev] = False
+
+
+def _polyline_normals(pts: NDArray[np.float64], flank: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit normals at ``pts`` (points of the radius-ordered polyline ``flank``), from its
+    neighbours, pointing to increasing Θ (into the CS tooth)."""
+    if len(pts) == 0:
+        return np.empty((0, 2))
+    t = np.gradient(flank, axis=0)
+    R = np.hypot(flank[:, 0], flank[:, 1])
+    idx = np.clip(np.searchsorted(R, np.hypot(pts[:, 0], pts[:, 1])), 0, len(flank) - 1)
+    n = np.stack([t[idx, 1], -t[idx, 0]], axis=1)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    th = np.arctan2(pts[:, 0], pts[:, 1])
+    e = np.stack([np.cos(th), -np.sin(th)], axis=1)  # direction of increasing Θ
+    return np.where(np.sum(n * e, axis=1, keepdims=True) < 0, -n, n)
 
 
 @dataclass(frozen=True)
@@ -280,9 +324,11 @@ class CircularSpline:
         root found (valid or not)
     points, normals : (M, 2) the conjugate points r2 = M21(φ1*)·r1(s) and normals n2, mm
     valid : (M,) bool, True where the point is a real CS point (SPEC.md §5 validity rule)
-    flank : (K, 2) the right CS flank: valid conjugate points ordered by radius, mm
+    flank : (K, 2) the right CS flank ordered by radius, mm: the valid conjugate points, plus
+        points of the A/B/C/D trajectories where those form the swept boundary (between
+        branches, or below the last conjugate point)
     flank_normals : (K, 2) their normals (pointing from FS material into the CS)
-    flank_branch : (K,) branch of each flank point
+    flank_branch : (K,) branch of each flank point; 0 for a trajectory point
     r_tip, r_root : CS tip and root radii r_a2, r_f2, mm
     settings : every setting that produced this result (SPEC.md §9)
     """
@@ -387,17 +433,25 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
     R = np.hypot(P[:, 0], P[:, 1])
     in_window = (R >= r_tip - 1e-12) & (R <= r_root + 1e-12)
     valid = in_window.copy()
-    valid[in_window], corner_pts = _on_boundary(kin, tooth, roots, P, in_window, grid_lo, grid_hi, r_tip, r_root)
+    corner_q, corner_curves = _corner_trajectories(kin, tooth, grid_lo, grid_hi)
+    valid[in_window], curves = _on_boundary(roots, P, in_window, corner_curves)
     if not valid.any():
         raise ParameterError(
             "design", design.name, "a tooth that meshes: no conjugate point lies between the CS tip and root circles"
         )
-    # Known limit: where the conjugate flank stops short of the tip circle, the swept boundary
-    # there is a corner trajectory; the outline closes it with a radial step (README, issue 3 note).
     order = np.argsort(np.hypot(P[valid, 0], P[valid, 1]))
-    flank = P[valid][order]
-    flank_branch = roots.branch[valid][order]
-    flank_normals = N[valid][order]
+    conj = P[valid][order]
+    corner_pts = _corner_fill(corner_q, curves, conj, r_tip, r_root)
+    pts = np.concatenate([conj, corner_pts])
+    order2 = np.argsort(np.hypot(pts[:, 0], pts[:, 1]), kind="stable")
+    flank = pts[order2]
+    flank_branch = np.concatenate([roots.branch[valid][order], np.zeros(len(corner_pts), np.int8)])[order2]
+    keep = _strictly_receding(flank, flank_branch)
+    flank, flank_branch = flank[keep], flank_branch[keep]
+    is_traj = np.concatenate([np.zeros(len(conj), bool), np.ones(len(corner_pts), bool)])[order2][keep]
+    nrm = np.concatenate([N[valid][order], np.zeros((len(corner_pts), 2))])[order2][keep]
+    nrm[is_traj] = _polyline_normals(flank[is_traj], flank)
+    flank_normals = nrm
     zones = []
     for br in np.unique(roots.branch):
         m = roots.branch == br
@@ -422,7 +476,7 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
         "r_m_mm": kin.r_m,
         "u0_mm": kin.u0,
         "l_w_um": kin.l_w * 1e3,
-        "corner_points_on_boundary_not_in_flank": int(len(corner_pts)),
+        "corner_points_in_flank": int(len(corner_pts)),
         # stored with the design for the backlash analysis (SPEC §7); the envelope solve ignores them
         "analysis_cs": a.cs,
         "analysis_flank_allowance_um": a.flank_allowance_um,

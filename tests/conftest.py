@@ -7,6 +7,7 @@ from swgcad.params import preset
 def paper(request):
     return preset(request.param)
 
+
 from hypothesis import settings  # noqa: E402
 
 # reproducible property tests: the same examples on every run and machine

@@ -101,7 +101,7 @@ def test_valid_points_agree_with_an_independent_covering_test(solved):
         assert depth[~on].min() > 1e-6  # covered by more than 1 nm
 
 
-def _union_boundary_distance(design, cs, n_poses=3000, n_flank=1500):
+def _union_boundary_distance(design, cs, n_poses=6000, n_flank=1500):
     """Distance of the CS flank points to the boundary of the union (manifold3d CrossSection)
     of the right half of the FS tooth posed at n_poses φ1 over the conjugate zones."""
     import manifold3d as mf
@@ -110,8 +110,7 @@ def _union_boundary_distance(design, cs, n_poses=3000, n_flank=1500):
     g = t.geometry
     _, xy = t.sample(n_flank)[:2]
     poly = np.vstack([[[0.0, g.A[1]]], xy, [[g.D[0], 0.0], [0.0, 0.0]]])
-    lo = math.radians(min(z.phi1_min_deg for z in cs.zones if z.n_points) - 3)
-    hi = math.radians(max(z.phi1_max_deg for z in cs.zones if z.n_points) + 3)
+    lo, hi = np.radians(cs.settings["pose_window_deg"])
     Q = k.transform(np.linspace(lo, hi, n_poses)[:, None], poly[None])
     off, scale = np.array([0.0, cs.r_tip]), 1000.0  # µm near the origin: Clipper keeps 8 decimals
     secs = [mf.CrossSection([(q - off) * scale], mf.FillRule.NonZero) for q in Q]
@@ -131,7 +130,11 @@ def _union_boundary_distance(design, cs, n_poses=3000, n_flank=1500):
 def test_conjugate_points_lie_on_the_swept_region_boundary(solved, name):
     cs = solved[(name, "distributed")]
     dist = _union_boundary_distance(preset(name), cs)
-    assert dist.max() < 1e-5, f"max {dist.max() * 1e3:.4f} µm"  # 0.01 µm
+    conj = cs.flank_branch > 0
+    assert dist[conj].max() < 1e-5, f"max {dist[conj].max() * 1e3:.4f} µm"  # conjugate points: 0.01 µm
+    # trajectory points (A/B/C/D paths that close the gaps between branches): measured ≤ 0.013 µm
+    if (~conj).any():
+        assert dist[~conj].max() < 2e-5, f"max {dist[~conj].max() * 1e3:.4f} µm"
 
 
 def test_cs_profile_symmetric_closed_simple_with_exact_pitch(solved):
@@ -204,16 +207,30 @@ def test_unknown_mapping_is_a_clear_error():
         solve(preset("paper-initial"), mapping="nope")
 
 
-@pytest.mark.parametrize("changes", [{}, {"gear.z_flex": 100, "gear.z_circ": 102}, {"gear.module_mm": 1.0}])
-def test_cs_outline_never_cuts_into_the_swept_region(changes):
+@pytest.mark.parametrize(
+    ("changes", "tol_mm"),
+    [
+        ({}, 2e-6),
+        ({"gear.z_flex": 100, "gear.z_circ": 102}, 2e-6),
+        ({"gear.module_mm": 1.0}, 2e-6),
+        ({"wave_generator.shape": "elliptical"}, 2e-6),
+        # the conjugate flank stops short of the tip circle: the tip-corner trajectory closes it
+        ({"wave_generator.deflection": 0.8}, 2e-6),
+        # contact on the negative-φ1 side; the apex point sits where the A trajectory turns in R,
+        # where Θ(R) is steepest: measured 0.023 µm there
+        ({"wave_generator.deflection": 1.2}, 5e-5),
+    ],
+)
+def test_cs_outline_never_cuts_into_the_swept_region(changes, tol_mm):
     """Every point of the CS outline (flank, tip arcs, root step) is outside the FS tooth in
-    every pose, for designs whose conjugate flank reaches the tip circle (see README limits)."""
+    every pose: the CS as built does not interfere with the tooth that generated it.  Checked
+    by a dense pose scan of the tooth body, independent of the solver's boundary rule."""
     d = preset("paper-initial").with_(**changes)
     cs = solve(d)
     one = cs.outline_one(24)
     k, t = kinematics(d), flex_tooth(d)
     depth = max_covering_depth(k, t, one, -math.pi / 2, math.pi / 2, n_grid=3000)
-    assert depth.max() <= 2e-6, f"covered by {depth.max() * 1e3:.4f} µm"
+    assert depth.max() <= tol_mm, f"covered by {depth.max() * 1e3:.4f} µm"
 
 
 def test_root_interference_is_a_clear_error():
