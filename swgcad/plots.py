@@ -142,9 +142,11 @@ def plot_cs_profile(cs, tooth, kin, settings: dict[str, Any], n_poses: int = 41)
         ax.plot(q[:, 0], q[:, 1], color="0.75", lw=0.4)
     one = cs.outline_one(24)
     ax.plot(one[:, 0], one[:, 1], color="k", lw=1.4, label="circular spline")
-    for br, c in ((1, "tab:blue"), (2, "tab:red")):
+    for br, c, lab in ((1, "tab:blue", "branch I points"), (2, "tab:red", "branch II points"),
+                       (0, "tab:green", "corner-trajectory points")):  # fmt: skip
         m = cs.flank_branch == br
-        ax.plot(cs.flank[m, 0], cs.flank[m, 1], ".", ms=2, color=c, label=f"branch {'I' * br} points")
+        if m.any():
+            ax.plot(cs.flank[m, 0], cs.flank[m, 1], ".", ms=2, color=c, label=lab)
     half = math.pi / cs.z
     a = np.linspace(-half, half, 100)
     for r, lab in ((cs.r_tip, "CS tip $r_{a2}$"), (cs.r_root, "CS root $r_{f2}$")):
