@@ -1,0 +1,269 @@
+"""The circular spline a clearance is measured against (SPEC.md §7), as a radial height R_cs(Θ).
+
+The right half of CS tooth space 0 (Θ ≥ 0, clockwise from +Y2) is a graph R = R_cs(Θ): the root
+arc at r_f2, the radial step down to the top of the flank, the flank (R falling as Θ grows), and
+the tip land at r_a2 up to the tooth axis Θ = π/z2.  The left half is its mirror and the pattern
+repeats every 2π/z2, so one table of knots describes the whole ring.  CS material is where
+R > R_cs(Θ).
+
+Definitions (``analysis.cs`` and friends):
+
+- ``envelope``: the exact conjugate of the FS (:func:`swgcad.conjugate.solve`), generated under
+  ``design_mapping`` / ``design_shape`` when given (the design/evaluation split);
+- ``flank_allowance_um``: each CS flank offset along its normal into the CS material;
+- ``dca``: an independent DCA CS tooth (SPEC §7) with its own coefficients ``cs_tooth``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._dca import dca_violations
+from .errors import ParameterError
+from .params import Design, Tooth
+from .profile import FlexTooth
+
+__all__ = ["CsCurve", "cs_curve", "envelope_curve", "dca_curve"]
+
+_EPS_THETA = 1e-13
+
+
+@dataclass(frozen=True)
+class CsCurve:
+    """R_cs(Θ) for Θ ∈ [0, π/z] as increasing knots ``theta`` and heights ``radius`` (mm)."""
+
+    theta: NDArray[np.float64]
+    radius: NDArray[np.float64]
+    flank: NDArray[np.float64]  # (K, 2) the right flank ordered by radius, mm (S2)
+    r_tip: float
+    r_root: float
+    z: int
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def half_pitch(self) -> float:
+        return math.pi / self.z
+
+    def _fold(self, theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Reduce Θ into [0, π/z] (periodic and mirror-symmetric); returns (|Θ'|, sign)."""
+        p = 2 * math.pi / self.z
+        t = theta - p * np.round(theta / p)
+        return np.abs(t), np.where(t < 0, -1.0, 1.0)
+
+    def height(self, theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """R_cs(Θ) and dR_cs/dΘ at any Θ (rad)."""
+        a, sgn = self._fold(theta)
+        R = np.interp(a, self.theta, self.radius)
+        k = np.clip(np.searchsorted(self.theta, a) - 1, 0, len(self.theta) - 2)
+        dt = self.theta[k + 1] - self.theta[k]
+        slope = np.where(dt > 0, (self.radius[k + 1] - self.radius[k]) / np.where(dt > 0, dt, 1.0), 0.0)
+        return R, sgn * slope
+
+    def outline(self, n_arc: int = 12) -> NDArray[np.float64]:
+        """One pitch of the outline, tooth axis to tooth axis, (M, 2) mm."""
+        right_t = self.theta
+        right_r = self.radius
+        t = np.concatenate([-right_t[::-1], right_t[1:]])
+        r = np.concatenate([right_r[::-1], right_r[1:]])
+        return np.stack([r * np.sin(t), r * np.cos(t)], axis=-1)
+
+    def signed_gap(self, P: NDArray[np.float64]) -> NDArray[np.float64]:
+        """|P| − R_cs(Θ(P)): negative in the tooth space, positive inside CS material, mm."""
+        R = np.hypot(P[..., 0], P[..., 1])
+        return R - self.height(np.arctan2(P[..., 0], P[..., 1]))[0]
+
+    def _h(self, px, py, nx, ny, t):
+        qx, qy = px + t * nx, py + t * ny
+        R = np.hypot(qx, qy)
+        Rc, dRc = self.height(np.arctan2(qx, qy))
+        er = (qx * nx + qy * ny) / R  # e_R · n
+        et = (qy * nx - qx * ny) / R  # e_Θ · n, e_Θ = (cosΘ, −sinΘ)
+        return R - Rc, er - dRc * et / R
+
+    def clearance(self, P: NDArray[np.float64], n: NDArray[np.float64], lo: float = -0.5, hi: float = 2.0,
+                  iters: int = 10, start: NDArray[np.float64] | None = None) -> NDArray[np.float64]:  # fmt: skip
+        """Signed normal clearance (SPEC.md §7): t with P + t·n on the CS boundary, mm.
+
+        Positive = clearance, negative = P lies inside CS material.  Along a flank normal
+        h(t) = |Q| − R_cs(Θ(Q)), Q = P + t·n, rises monotonically (the normal points outward
+        and towards the CS flank), so the root is bracketed in [lo, hi] mm and found by Newton
+        steps that fall back to bisection when they leave the bracket.  NaN where h does not
+        change sign in [lo, hi] (no CS boundary along that normal within reach).  ``start``
+        (optional, same shape) is where Newton begins; the bracket stays [lo, hi].
+        """
+        shape = P.shape[:-1]
+        px, py = P[..., 0].ravel(), P[..., 1].ravel()
+        nx, ny = n[..., 0].ravel(), n[..., 1].ravel()
+        a = np.full(px.shape, lo)
+        b = np.full(px.shape, hi)
+        fa, _ = self._h(px, py, nx, ny, a)
+        fb, _ = self._h(px, py, nx, ny, b)
+        ok = (fa < 0) & (fb > 0)
+        t = np.zeros(px.shape)
+        if start is not None:
+            t0 = np.ravel(np.broadcast_to(start, shape))
+            # only near contact: far from it h(t) can cross the boundary more than once, and
+            # Newton from 0 finds the crossing nearest the point, which is the clearance
+            t = np.where(np.isfinite(t0) & (np.abs(t0) < 0.02), t0, 0.0)
+        out = np.full(px.shape, np.nan)
+        last = np.full(px.shape, np.inf)
+        idx = np.nonzero(ok)[0]
+        for it in range(iters):
+            if idx.size == 0:
+                break
+            h, dh = self._h(px[idx], py[idx], nx[idx], ny[idx], t[idx])
+            neg = h < 0
+            a[idx] = np.where(neg, t[idx], a[idx])
+            fa[idx] = np.where(neg, h, fa[idx])
+            b[idx] = np.where(neg, b[idx], t[idx])
+            fb[idx] = np.where(neg, fb[idx], h)
+            done = (np.abs(h) < 1e-13) | (b[idx] - a[idx] < 1e-13)
+            out[idx[done]] = t[idx[done]]
+            keep = ~done
+            idx, h, dh = idx[keep], h[keep], dh[keep]
+            ai, bi, fai, fbi = a[idx], b[idx], fa[idx], fb[idx]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tn = t[idx] - h / dh
+                tf = (ai * fbi - bi * fai) / (fbi - fai)  # regula falsi on the bracket
+            # Newton inside the bracket while it halves |h|; else regula falsi, with a
+            # bisection every third step so the bracket always shrinks (kinks of the graph)
+            newton = np.isfinite(tn) & (tn > ai) & (tn < bi) & (np.abs(h) < 0.5 * last[idx])
+            falsi = np.isfinite(tf) & (tf > ai) & (tf < bi) & (it % 3 != 2)
+            last[idx] = np.abs(h)
+            t[idx] = np.where(newton, tn, np.where(falsi, tf, 0.5 * (ai + bi)))
+        # stragglers (kinks of the graph): shrink their brackets 64-fold per pass, vectorised
+        for _ in range(9):
+            if idx.size == 0:
+                break
+            u = np.linspace(0.0, 1.0, 65)
+            tt = a[idx, None] + (b[idx] - a[idx])[:, None] * u
+            hh, _ = self._h(px[idx, None], py[idx, None], nx[idx, None], ny[idx, None], tt)
+            k = np.clip(np.argmax(hh >= 0, axis=1), 1, 64)
+            r = np.arange(idx.size)
+            a[idx], b[idx] = tt[r, k - 1], tt[r, k]
+            small = b[idx] - a[idx] < 1e-13
+            out[idx[small]] = 0.5 * (a[idx[small]] + b[idx[small]])
+            idx = idx[~small]
+        return out.reshape(shape)
+
+    def clearance_estimate(self, P: NDArray[np.float64], n: NDArray[np.float64], steps: int = 2) -> NDArray[np.float64]:
+        """A few plain Newton steps of :meth:`clearance` from t = 0: cheap, exact to rounding near
+        contact.  Where the last step still moved by more than 1 nm the estimate is not trusted
+        and comes back as +inf.  Used to find where the exact minimum lies."""
+        px, py, nx, ny = P[..., 0], P[..., 1], n[..., 0], n[..., 1]
+        t = np.zeros(px.shape)
+        step = np.full(px.shape, np.inf)
+        for _ in range(steps):
+            h, dh = self._h(px, py, nx, ny, t)
+            step = np.clip(h / np.where(np.abs(dh) > 1e-12, dh, 1e-12), -0.5, 2.0)
+            t = t - step
+        return np.where(np.abs(step) < 1e-6, t, np.inf)
+
+    def offset(self, a_mm: float) -> CsCurve:
+        """The whole boundary moved by ``a_mm`` along its normal into the CS material (a wider
+        tooth space, the manufacturing allowance of SPEC §7; tip land and root move too, as a
+        contour offset in machining does).  Vertex normals with a mitre, valid for a ≪ the
+        smallest feature (µm against tenths of mm)."""
+        if a_mm == 0:
+            return self
+        xy = np.stack([self.radius * np.sin(self.theta), self.radius * np.cos(self.theta)], axis=-1)
+        # extend by mirror at both ends so the end vertices get symmetric normals
+        ext = np.vstack([xy[1:2] * [-1, 1], xy, _mirror_about(xy[-2], self.half_pitch)])
+        seg = np.diff(ext, axis=0)
+        L = np.linalg.norm(seg, axis=1)
+        good = L > 1e-15
+        tang = np.where(good[:, None], seg / np.where(good, L, 1)[:, None], 0.0)
+        nrm = np.stack([-tang[:, 1], tang[:, 0]], axis=1)  # left of travel (Θ increasing): outward
+        nv = nrm[:-1] + nrm[1:]
+        nv /= np.maximum(np.linalg.norm(nv, axis=1, keepdims=True), 1e-300)
+        cosh = np.sum(nv * nrm[1:], axis=1)
+        shifted = xy + a_mm * nv / np.maximum(cosh, 0.5)[:, None]
+        th = np.arctan2(shifted[:, 0], shifted[:, 1])
+        R = np.hypot(shifted[:, 0], shifted[:, 1])
+        th[0], th[-1] = 0.0, self.half_pitch
+        keep = np.r_[True, np.diff(th) > 0]
+        keep &= np.r_[np.maximum.accumulate(th)[:-1] < th[1:], True] | (np.arange(len(th)) == 0)
+        flank = self.flank
+        settings = {**self.settings, "offset_mm": a_mm}
+        return CsCurve(th[keep], R[keep], flank, self.r_tip + a_mm, self.r_root + a_mm, self.z, settings)
+
+
+def _mirror_about(p: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
+    """Mirror point ``p`` about the radial line at polar angle ``angle`` (clockwise from +Y)."""
+    R, th = np.hypot(*p), np.arctan2(p[0], p[1])
+    t2 = 2 * angle - th
+    return np.array([[R * np.sin(t2), R * np.cos(t2)]])
+
+
+def _curve_from_flank(flank: NDArray[np.float64], r_tip: float, r_root: float, z: int, settings) -> CsCurve:
+    """Knots of R_cs(Θ) from a right flank ordered by radius (Θ falling as R rises)."""
+    R = np.hypot(flank[:, 0], flank[:, 1])
+    T = np.arctan2(flank[:, 0], flank[:, 1])
+    half = math.pi / z
+    th_top, th_tip = float(T[-1]), float(T[0])
+    if not (0 < th_top < th_tip < half):
+        raise ParameterError("circular spline", f"flank angles {th_top:.6g}..{th_tip:.6g} rad",
+                             f"a flank inside half a CS pitch (0, {half:.6g}) rad")  # fmt: skip
+    theta = [0.0, th_top - _EPS_THETA]
+    radius = [max(r_root, float(R[-1]))] * 2
+    theta += list(T[::-1])
+    radius += list(R[::-1])
+    theta += [th_tip + _EPS_THETA, half]
+    radius += [min(r_tip, float(R[0])), min(r_tip, float(R[0]))]
+    th = np.asarray(theta)
+    if np.any(np.diff(th) <= 0):
+        raise ParameterError("circular spline", "flank", "a flank whose polar angle falls strictly with radius")
+    return CsCurve(th, np.asarray(radius), flank, r_tip, r_root, z, settings)
+
+
+def envelope_curve(design: Design, cs=None) -> CsCurve:
+    """The envelope CS (solved if ``cs`` is not given), offset by ``analysis.flank_allowance_um``."""
+    from .conjugate import solve
+
+    cs = solve(design) if cs is None else cs
+    settings = dict(cs.settings)
+    settings.update(cs_definition="envelope", flank_allowance_um=design.analysis.flank_allowance_um)
+    curve = _curve_from_flank(cs.flank, cs.r_tip, cs.r_root, cs.z, settings)
+    return curve.offset(design.analysis.flank_allowance_um * 1e-3)  # positive: wider tooth space
+
+
+def dca_curve(design: Design, tooth: Tooth | None = None, n: int = 1200) -> CsCurve:
+    """An independent DCA CS (SPEC.md §7): the §3 construction in a CS tooth frame on the pitch
+    circle r2, reflected about the pitch line (convex arc at the CS tip), tooth space s_p wide."""
+    t = design.analysis.cs_tooth if tooth is None else tooth
+    t = design.tooth if t is None else t
+    g2 = design.gear
+    # the CS tooth is the DCA tooth of thickness πm − s_p on the pitch line
+    cs_tooth = Tooth(**{**t.__dict__, "pitch_thickness": math.pi - t.pitch_thickness})
+    geo = design.geometry(cs_tooth)
+    bad = dca_violations(geo)
+    if bad:
+        fname, why = bad[0]
+        raise ParameterError(f"analysis.cs_tooth.{fname}", getattr(cs_tooth, fname), why)
+    xy, _ = FlexTooth(geo, 0.0, g2.z_circ).points(np.linspace(0.0, geo.l3, n))
+    # reflect about the pitch line (the CS tip points to the centre): R_local = r2 − (y − y_p);
+    # mirror x (tooth space 0 is on the −x side of CS tooth 0) and rotate to its axis Θ = π/z2
+    x, rl = -xy[:, 0], g2.r2 - (xy[:, 1] - geo.y_p)
+    a0 = math.pi / g2.z_circ
+    flank = np.stack([x * math.cos(a0) + rl * math.sin(a0), -x * math.sin(a0) + rl * math.cos(a0)], axis=-1)
+    R = np.hypot(flank[:, 0], flank[:, 1])
+    order = np.argsort(R)
+    settings = {"design": design.name, "cs_definition": "dca", "cs_tooth": dict(cs_tooth.__dict__), "n": n}
+    # tip and root lands through the flank ends A and D (circles about the gear centre)
+    return _curve_from_flank(flank[order], float(R.min()), float(R.max()), g2.z_circ, settings)
+
+
+def cs_curve(design: Design) -> CsCurve:
+    """The CS ``design.analysis`` says to measure against."""
+    if design.analysis.cs == "dca":
+        c = dca_curve(design)
+        a_mm = design.analysis.flank_allowance_um
+        if a_mm:
+            raise ParameterError("analysis.flank_allowance_um", a_mm, "0 for the dca CS (give its own coefficients)")
+        return c
+    return envelope_curve(design)
