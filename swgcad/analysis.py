@@ -1,19 +1,30 @@
-"""Scalar figures a designer reads off a design and its circular spline (SPEC.md §6).
-
-The backlash distribution over the drive (SPEC.md §7) builds on these (issue 4).
+"""Meshing analysis of a design (SPEC.md §6, §7; seed §2.1, §3): effective meshing height,
+the figures a designer reads, the backlash over the drive against the chosen CS, the
+second-conjugate gap, and the tooth trajectory with a no-intersection check.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from .conjugate import CircularSpline, cs_radii
+from .backlash import Backlash, backlash
+from .conjugate import CircularSpline, cs_radii, max_covering_depth, solve
+from .cs import CsCurve, cs_curve
+from .kinematics import kinematics
 from .params import Design
+from .profile import flex_tooth
+from .report import second_conjugate_gap
 
-__all__ = ["effective_height", "ToothFigures", "tooth_figures"]
+__all__ = ["effective_height", "ToothFigures", "tooth_figures", "Trajectory", "trajectory", "MeshAnalysis",
+           "analyze"]  # fmt: skip
+
+CLEAR_TOL_MM = 2e-5
+"""Overlap below this (0.02 µm) is solver resolution, not interference (SPEC §7: ±0.02 µm)."""
 
 
 def effective_height(design: Design) -> float:
@@ -31,7 +42,7 @@ class ToothFigures:
 
     effective_height_mm : h_e (SPEC.md §6)
     fs_top_land_mm : width of the FS top land, 2·x_A (undeformed, chord in S1)
-    cs_top_land_mm : arc width of the CS tooth on its tip circle r_a2 (its thinnest section)
+    cs_top_land_mm : arc width of the CS tooth on its tip circle (its thinnest section)
     cs_thickness_pitch_mm : arc thickness of the CS tooth on its pitch circle r2
     radial_clearance_mm : CS root radius minus the FS tip radius at the major axis
     """
@@ -43,21 +54,115 @@ class ToothFigures:
     radial_clearance_mm: float
 
 
-def tooth_figures(design: Design, cs: CircularSpline) -> ToothFigures:
-    """Figures of ``design`` with its circular spline ``cs``."""
+def tooth_figures(design: Design, cs: CircularSpline | CsCurve) -> ToothFigures:
+    """Figures of ``design`` with its circular spline (a conjugate solve or a measured CS)."""
     R = np.hypot(cs.flank[:, 0], cs.flank[:, 1])
     T = np.arctan2(cs.flank[:, 0], cs.flank[:, 1])  # half-angle of the tooth space at R
     pitch = 2 * math.pi / cs.z
 
     def thickness(r: float) -> float:
+        if not R[0] - 1e-9 <= r <= R[-1] + 1e-9:
+            return math.nan
         return r * (pitch - 2 * float(np.interp(r, R, T)))
 
-    r2 = design.gear.r2
     fs_tip_major = design.r_m + design.u0 + design.y_p + design.h_a
     return ToothFigures(
         effective_height_mm=effective_height(design),
         fs_top_land_mm=2 * design.geometry().x_A,
-        cs_top_land_mm=thickness(cs.r_tip),
-        cs_thickness_pitch_mm=thickness(r2) if R[0] <= r2 <= R[-1] else math.nan,
+        cs_top_land_mm=thickness(float(R[0])),
+        cs_thickness_pitch_mm=thickness(design.gear.r2),
         radial_clearance_mm=cs.r_root - fs_tip_major,
     )
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """The FS tooth relative to the CS over a WG revolution (seed §3.2), in S2.
+
+    phi1 : (P,) rad; tip, pitch_point : (P, 2) tooth-tip centre and pitch point of the tooth, mm
+    max_overlap_mm : largest depth of a CS outline point inside the tooth over all poses (≤ 0 clear)
+    worst_phi1 : pose of that overlap, rad
+    """
+
+    phi1: NDArray[np.float64]
+    tip: NDArray[np.float64]
+    pitch_point: NDArray[np.float64]
+    max_overlap_mm: float
+    worst_point: NDArray[np.float64]
+
+    @property
+    def clear(self) -> bool:
+        return self.max_overlap_mm <= CLEAR_TOL_MM
+
+
+def trajectory(design: Design, cs: CsCurve, n: int = 721) -> Trajectory:
+    """Trajectory of tooth points over φ1 ∈ [−π/2, π/2] (every tooth follows it once per half WG
+    turn) and a geometric check that no point of the CS outline is ever inside the posed tooth
+    (a dense pose scan, independent of the clearance computation)."""
+    kin, tooth = kinematics(design), flex_tooth(design)
+    g = tooth.geometry
+    phi1 = np.linspace(-math.pi / 2, math.pi / 2, n)
+    pts = np.array([[0.0, g.A[1]], [0.0, g.y_p]])
+    Q = kin.transform(phi1[:, None], pts[None])
+    outline = cs.outline()
+    depth = max_covering_depth(kin, tooth, outline, -math.pi / 2, math.pi / 2, n_grid=3000)
+    k = int(np.argmax(depth))
+    return Trajectory(phi1, Q[:, 0], Q[:, 1], float(depth[k]), outline[k])
+
+
+@dataclass(frozen=True)
+class MeshAnalysis:
+    """Everything ``swgcad analyze`` reports for one design."""
+
+    design: Design
+    cs: CsCurve
+    backlash: Backlash
+    figures: ToothFigures
+    g2_mm: float
+    trajectory: Trajectory
+    conjugate: CircularSpline
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """The scalar results, µm / mm / deg / arcsec as named."""
+        b = self.backlash
+        inter = b.interference(CLEAR_TOL_MM)
+        contact = b.phi1[b.j_right <= 1e-4]  # within 0.1 µm: the contact zone of the right flank
+        return {
+            "cs_definition": self.settings["cs_definition"],
+            "j_min_um": b.j_min * 1e3,
+            "peak_um": b.peak * 1e3,
+            "j_min_right_um": float(b.J_right.min() * 1e3),
+            "j_min_left_um": float(b.J_left.min() * 1e3),
+            "flank_clearance_min_um": float(b.j_right.min() * 1e3),
+            "g2_um": self.g2_mm * 1e3,
+            "lost_motion_min_arcsec": float(b.lost_motion_arcsec.min()),
+            "lost_motion_max_arcsec": float(b.lost_motion_arcsec.max()),
+            "effective_height_mm": self.figures.effective_height_mm,
+            "teeth_overlapping_min": int(b.engaged.min()),
+            "teeth_overlapping_max": int(b.engaged.max()),
+            "flanks_in_contact_min": int(b.in_contact.min()),
+            "flanks_in_contact_max": int(b.in_contact.max()),
+            "engagement_window_deg": [math.degrees(b.window[0]), math.degrees(b.window[1])],
+            "contact_zone_deg": [math.degrees(contact.min()), math.degrees(contact.max())] if contact.size else None,
+            "fs_top_land_mm": self.figures.fs_top_land_mm,
+            "cs_top_land_mm": self.figures.cs_top_land_mm,
+            "cs_thickness_pitch_mm": self.figures.cs_thickness_pitch_mm,
+            "radial_clearance_mm": self.figures.radial_clearance_mm,
+            "trajectory_clear": self.trajectory.clear,
+            "trajectory_max_overlap_um": self.trajectory.max_overlap_mm * 1e3,
+            "interference": inter,
+        }
+
+
+def analyze(design: Design, *, n_psi: int = 360) -> MeshAnalysis:
+    """Full meshing analysis of ``design`` against the CS its ``analysis`` settings name."""
+    cs = cs_curve(design)
+    b = backlash(design, cs=cs, n_psi=n_psi)
+    # g2: branch II of the FS as it moves (evaluation kinematics) against the measured CS
+    a = design.analysis
+    moving = solve(design, mapping=a.mapping, shape=design.wave_generator.shape)
+    g2 = second_conjugate_gap(moving, against=cs)
+    traj = trajectory(design, cs)
+    settings = {**b.settings, "cs_definition": cs.settings.get("cs_definition", a.cs)}
+    return MeshAnalysis(design, cs, b, tooth_figures(design, cs), g2, traj, moving, settings)

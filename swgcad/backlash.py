@@ -20,7 +20,7 @@ from .kinematics import Kinematics, kinematics
 from .params import Design
 from .profile import FlexTooth, flex_tooth
 
-__all__ = ["flank_clearance", "engagement_window", "Backlash", "backlash"]
+__all__ = ["flank_clearance", "engagement_window", "Backlash", "backlash", "tooth_angles", "clearance_along_flank"]
 
 
 def engagement_window(kin: Kinematics, tooth: FlexTooth, r_tip: float, n: int = 4001) -> tuple[float, float]:
@@ -104,7 +104,8 @@ class Backlash:
 
     phi1 : (G,) grid over the engagement window; j_right, j_left : (G,) flank clearances there
     psi : (W,) WG angles; J_right, J_left : (W,) min over the engaged teeth; J = min of both
-    engaged : (W,) number of teeth in engagement at each ψ
+    engaged : (W,) number of teeth whose tip reaches above the CS tip circle at each ψ
+    in_contact : (W,) number of flanks within ``contact_tol_mm`` (0.1 µm) of the CS at each ψ
     lost_motion_arcsec : (W,) (J_right + J_left)/r2 at the output: each direction stops at its
         own first contact, so the two minima are taken over the teeth separately
     settings : everything that produced it
@@ -118,6 +119,7 @@ class Backlash:
     J_right: NDArray[np.float64]
     J_left: NDArray[np.float64]
     engaged: NDArray[np.int64]
+    in_contact: NDArray[np.int64]
     lost_motion_arcsec: NDArray[np.float64]
     window: tuple[float, float]
     settings: dict[str, Any] = field(default_factory=dict)
@@ -134,12 +136,13 @@ class Backlash:
     def peak(self) -> float:
         return float(self.J.max())
 
-    def interference(self) -> dict[str, float] | None:
-        """Where and how much the flank clearance is negative, or None."""
+    def interference(self, tol_mm: float = 2e-5) -> dict[str, float] | None:
+        """Where and how much the flank clearance is below −tol (default 0.02 µm, the solver's
+        resolution), or None."""
         k = int(np.argmin(self.j_right))
-        if self.j_right[k] >= 0:
+        if self.j_right[k] >= -tol_mm:
             return None
-        neg = self.phi1[self.j_right < 0]
+        neg = self.phi1[self.j_right < -tol_mm]
         return {"min_clearance_um": float(self.j_right[k] * 1e3), "at_phi1_deg": math.degrees(self.phi1[k]),
                 "s_mm": float(self.s_right[k]), "phi1_from_deg": math.degrees(neg.min()),
                 "phi1_to_deg": math.degrees(neg.max())}  # fmt: skip
@@ -154,7 +157,7 @@ def tooth_angles(z1: int, z2: int, psi: NDArray[np.float64]) -> NDArray[np.float
 
 
 def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_grid: int = 721,
-             n_s: int = 150) -> Backlash:  # fmt: skip
+             n_s: int = 100, contact_tol_mm: float = 1e-4) -> Backlash:  # fmt: skip
     """Backlash distribution of ``design`` against the CS its analysis settings name.
 
     The FS moves under ``analysis.mapping`` and the design's WG shape; the CS is
@@ -175,8 +178,10 @@ def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_g
     psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
     pos = tooth_angles(kin.z1, kin.z2, psi)
     inside = (pos >= phi_lo) & (pos <= phi_hi)
-    JR = np.where(inside, np.interp(pos, phi_grid, j_r), np.inf).min(axis=1)
-    JL = np.where(inside, np.interp(-pos, phi_grid, j_r), np.inf).min(axis=1)
+    jr_all = np.where(inside, np.interp(pos, phi_grid, j_r), np.inf)
+    jl_all = np.where(inside, np.interp(-pos, phi_grid, j_r), np.inf)
+    JR, JL = jr_all.min(axis=1), jl_all.min(axis=1)
+    contact = (jr_all <= contact_tol_mm).sum(axis=1) + (jl_all <= contact_tol_mm).sum(axis=1)
     r2 = design.gear.r2
     settings = {
         **cs.settings,
@@ -185,7 +190,17 @@ def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_g
         "n_psi": n_psi,
         "n_grid": n_grid,
         "n_s": n_s,
+        "contact_tol_um": contact_tol_mm * 1e3,
         "engagement_window_deg": [math.degrees(lo), math.degrees(hi)],
     }
-    return Backlash(phi1, j_r, j_l, s_r, psi, JR, JL, inside.sum(axis=1), (JR + JL) / r2 * 180 / math.pi * 3600,
-                    (lo, hi), settings)  # fmt: skip
+    return Backlash(phi1, j_r, j_l, s_r, psi, JR, JL, inside.sum(axis=1), contact,
+                    (JR + JL) / r2 * 180 / math.pi * 3600, (lo, hi), settings)  # fmt: skip
+
+
+def clearance_along_flank(design: Design, cs: CsCurve, phi1: NDArray[np.float64], n: int = 400):
+    """d(s, φ1) of the right flank at each pose in ``phi1``: (s (n,), d (len(phi1), n)), mm."""
+    kin, tooth = kinematics(design), flex_tooth(design)
+    s = np.linspace(0.0, tooth.length, n)
+    xy, nn = tooth.points(s)
+    P, N = kin.transform(np.asarray(phi1)[:, None], xy[None], nn[None])
+    return s, cs.clearance(P, N)

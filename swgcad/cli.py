@@ -110,7 +110,7 @@ def cmd_conjugate(args: argparse.Namespace) -> int:
               [cs.points[v][order, 0], cs.points[v][order, 1], cs.normals[v][order, 0], cs.normals[v][order, 1],
                cs.s[v][order], np.degrees(cs.phi1[v][order]), cs.branch[v][order]],
               ["swgcad right CS flank: conjugate points on the CS, ordered by radius", *comments])  # fmt: skip
-    rows = conjugate_zone_rows(design, results)
+    rows = conjugate_zone_rows(results)
     header = list(rows[0].keys())
     write_csv(out / "conjugate_zones.csv", header, [[r[h] for r in rows] for h in header],
               [f"swgcad conjugate zones, design={design.name}"])  # fmt: skip
@@ -139,6 +139,43 @@ def _cell(v) -> str:
     return str(v)
 
 
+# --------------------------------------------------------------------------- analyze
+def _load_other(ref: str) -> Design:
+    if ref in PRESETS:
+        return preset(ref)
+    return load_design(ref)
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis import analyze
+    from .report import summary_rows, write_analysis_report
+
+    design = _load(args)
+    designs = [design]
+    if args.compare:
+        other = _load_other(args.compare)
+        if other.name == design.name:
+            other = other.with_(name=other.name + "-2")
+        designs.append(other)
+    out = _out_dir(args, design)
+    analyses = {}
+    for i, d in enumerate(designs, 1):
+        print(f"[{i}/{len(designs)}] analysing {d.name} …", file=sys.stderr, flush=True)
+        analyses[d.name] = analyze(d)
+    write_analysis_report(analyses, out)
+    rows = summary_rows(analyses)
+    w = max(len(r[0]) for r in rows)
+    cols = [max(len(n), *(len(r[i + 1]) for r in rows)) for i, n in enumerate(analyses)]
+    print(f"meshing analysis -> {out / 'report.md'}")
+    print("  " + " " * w + "  " + "  ".join(n.rjust(c) for n, c in zip(analyses, cols)))
+    for r in rows:
+        print("  " + r[0].ljust(w) + "  " + "  ".join(v.rjust(c) for v, c in zip(r[1:], cols)))
+    worst = [a for a in analyses.values() if a.summary()["interference"] or not a.trajectory.clear]
+    for a in worst:
+        print(f"  INTERFERENCE in {a.design.name}: {a.summary()['interference']}")
+    return 0
+
+
 # --------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="swgcad", description="Strain wave gear design with double-circular-arc teeth.")
@@ -153,6 +190,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--mapping", choices=MAPPINGS, default=None, help="phi<->phi1 rule for the CS written (default: the design's)"
     )
     sc.set_defaults(func=cmd_conjugate)
+    sa = sub.add_parser("analyze", help="backlash, effective height, trajectory: report.md, report.json, figures")
+    _design_args(sa)
+    sa.add_argument("--compare", metavar="OTHER", default=None, help="a second design (preset name or file) side by side")
+    sa.set_defaults(func=cmd_analyze)
     return p
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -28,12 +29,12 @@ from .errors import ParameterError
 from .params import Design, Tooth
 from .profile import FlexTooth
 
-__all__ = ["CsCurve", "cs_curve", "envelope_curve", "dca_curve"]
+__all__ = ["CsCurve", "cs_curve", "curve_from_solve", "envelope_curve", "dca_curve"]
 
 _EPS_THETA = 1e-13
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class CsCurve:
     """R_cs(Θ) for Θ ∈ [0, π/z] as increasing knots ``theta`` and heights ``radius`` (mm)."""
 
@@ -55,14 +56,17 @@ class CsCurve:
         t = theta - p * np.round(theta / p)
         return np.abs(t), np.where(t < 0, -1.0, 1.0)
 
+    @cached_property
+    def _slopes(self) -> NDArray[np.float64]:
+        dt = np.diff(self.theta)
+        return np.diff(self.radius) / dt
+
     def height(self, theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """R_cs(Θ) and dR_cs/dΘ at any Θ (rad)."""
+        """R_cs(Θ) and dR_cs/dΘ at any Θ (rad): piecewise linear in Θ between the knots."""
         a, sgn = self._fold(theta)
-        R = np.interp(a, self.theta, self.radius)
         k = np.clip(np.searchsorted(self.theta, a) - 1, 0, len(self.theta) - 2)
-        dt = self.theta[k + 1] - self.theta[k]
-        slope = np.where(dt > 0, (self.radius[k + 1] - self.radius[k]) / np.where(dt > 0, dt, 1.0), 0.0)
-        return R, sgn * slope
+        slope = self._slopes[k]
+        return self.radius[k] + slope * (a - self.theta[k]), sgn * slope
 
     def outline(self, n_arc: int = 12) -> NDArray[np.float64]:
         """One pitch of the outline, tooth axis to tooth axis, (M, 2) mm."""
@@ -221,15 +225,23 @@ def _curve_from_flank(flank: NDArray[np.float64], r_tip: float, r_root: float, z
     return CsCurve(th, np.asarray(radius), flank, r_tip, r_root, z, settings)
 
 
+def curve_from_solve(cs) -> CsCurve:
+    """R_cs(Θ) of a conjugate solve (:class:`~swgcad.conjugate.CircularSpline`), no allowance."""
+    settings = {**cs.settings, "cs_definition": "envelope"}
+    return _curve_from_flank(cs.flank, cs.r_tip, cs.r_root, cs.z, settings)
+
+
 def envelope_curve(design: Design, cs=None) -> CsCurve:
-    """The envelope CS (solved if ``cs`` is not given), offset by ``analysis.flank_allowance_um``."""
+    """The envelope CS (solved if ``cs`` is not given: under ``design_mapping`` /
+    ``design_shape`` when set), offset by ``analysis.flank_allowance_um``."""
     from .conjugate import solve
 
     cs = solve(design) if cs is None else cs
-    settings = dict(cs.settings)
-    settings.update(cs_definition="envelope", flank_allowance_um=design.analysis.flank_allowance_um)
-    curve = _curve_from_flank(cs.flank, cs.r_tip, cs.r_root, cs.z, settings)
-    return curve.offset(design.analysis.flank_allowance_um * 1e-3)  # positive: wider tooth space
+    curve = curve_from_solve(cs)
+    a = design.analysis.flank_allowance_um
+    curve = curve.offset(a * 1e-3)  # positive: a wider tooth space
+    curve.settings.update(flank_allowance_um=a)
+    return curve
 
 
 def dca_curve(design: Design, tooth: Tooth | None = None, n: int = 1200) -> CsCurve:

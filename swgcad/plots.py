@@ -14,7 +14,8 @@ import numpy as np
 
 from ._io import write_atomic
 
-__all__ = ["plot_profile", "plot_conjugate_zones", "plot_cs_profile", "save_figure"]
+__all__ = ["plot_profile", "plot_conjugate_zones", "plot_cs_profile", "plot_backlash", "plot_trajectory",
+           "plot_flank_clearance", "plot_profiles", "save_figure"]
 
 
 def _mpl():
@@ -157,6 +158,128 @@ def plot_cs_profile(cs, tooth, kin, settings: dict[str, Any], n_poses: int = 41)
     ax.set_xlabel("$X_2$ (mm)")
     ax.set_ylabel("$Y_2$ (mm)")
     ax.set_title(f"{settings.get('design', '')}: CS tooth space and the FS tooth in mesh ({cs.settings['mapping']})")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def plot_backlash(analyses: dict[str, Any], settings: dict[str, Any]):
+    """Backlash J(ψ) over a WG revolution for one or more designs (seed §3.3), per flank, and the
+    flank clearance j(φ1) along the tooth path that it is built from."""
+    plt = _mpl()
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(10, 7.5))
+    colours = ("tab:blue", "tab:orange", "tab:green", "tab:red")
+    for (label, a), c in zip(analyses.items(), colours):
+        b = a.backlash
+        psi = np.degrees(b.psi)
+        ax.plot(psi, b.J_right * 1e3, "-", color=c, lw=1.2, label=f"{label}: right flank")
+        ax.plot(psi, b.J_left * 1e3, "--", color=c, lw=1.0, label=f"{label}: left flank")
+        ax2.plot(np.degrees(b.phi1), b.j_right * 1e3, "-", color=c, lw=1.2, label=f"{label}: right flank")
+        ax2.plot(np.degrees(b.phi1), b.j_left * 1e3, "--", color=c, lw=1.0, label=f"{label}: left flank")
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xlabel("wave-generator angle ψ (deg)")
+    ax.set_ylabel("backlash J(ψ) (µm)")
+    ax.set_title("backlash over a WG revolution: min over the engaged teeth")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(alpha=0.3)
+    ax2.axhline(0, color="k", lw=0.6)
+    ax2.set_xlabel("tooth position φ1 (deg from the WG major axis)")
+    ax2.set_ylabel("flank clearance j(φ1) (µm)")
+    ax2.set_yscale("symlog", linthresh=1.0)
+    ax2.set_title("clearance of one tooth along its path (every tooth follows it)")
+    ax2.legend(fontsize=7, ncol=2)
+    ax2.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def plot_trajectory(analysis, settings: dict[str, Any], n_poses: int = 31):
+    """The FS tooth moving through a CS tooth space over a WG revolution (seed §3.2): the tooth
+    outline at poses through the mesh and the closed loops traced by its tip and pitch point."""
+    from .kinematics import kinematics
+    from .profile import flex_tooth
+
+    plt = _mpl()
+    d = analysis.design
+    kin, tooth = kinematics(d), flex_tooth(d)
+    cs, tr = analysis.cs, analysis.trajectory
+    fig, ax = plt.subplots(figsize=(8, 7))
+    out = cs.outline()
+    pitch = 2 * math.pi / cs.z
+    for j in (-1, 0, 1):
+        ca, sa = math.cos(j * pitch), math.sin(j * pitch)
+        ax.plot(out[:, 0] * ca + out[:, 1] * sa, -out[:, 0] * sa + out[:, 1] * ca, color="k", lw=1.3,
+                label="circular spline" if j == 0 else None)  # fmt: skip
+    outline = tooth.outline_points(40, 6)
+    lo, hi = analysis.backlash.window
+    for p in np.linspace(lo, hi, n_poses):
+        q = kin.transform(np.array(p), outline)
+        ax.plot(q[:, 0], q[:, 1], color="tab:blue", lw=0.35, alpha=0.6)
+    ax.plot(tr.tip[:, 0], tr.tip[:, 1], color="tab:red", lw=1.5, label="tooth-tip centre, φ1 ∈ [−90°, 90°]")
+    ax.plot(tr.pitch_point[:, 0], tr.pitch_point[:, 1], color="tab:orange", lw=1.2, label="tooth pitch point")
+    verdict = "no intersection" if tr.clear else f"INTERSECTS by {tr.max_overlap_mm * 1e3:.3f} µm"
+    if not tr.clear:
+        ax.plot(*tr.worst_point, "x", color="red", ms=10, mew=2, label="deepest CS point inside the tooth")
+    ax.set_aspect("equal")
+    w = 1.6 * cs.r_root * math.sin(pitch / 2)
+    ax.set_xlim(-w, w)
+    ax.set_ylim(cs.r_tip - 0.9, cs.r_root + 0.1)
+    ax.set_xlabel("$X_2$ (mm)")
+    ax.set_ylabel("$Y_2$ (mm)")
+    ax.set_title(f"{d.name}: FS tooth trajectory in the CS ({cs.settings.get('cs_definition')}): {verdict}")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def plot_flank_clearance(s, d, phi1, settings: dict[str, Any], title: str):
+    """Clearance d(s) along the right flank at a few tooth positions φ1."""
+    plt = _mpl()
+    fig, ax = plt.subplots(figsize=(8, 4.8))
+    for row, p in zip(d, phi1):
+        ax.plot(s, row * 1e3, lw=1.1, label=f"φ1 = {math.degrees(p):.2f}°")
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_yscale("symlog", linthresh=1.0)
+    lo = min(-2.0, float(np.nanmin(d)) * 1e3 * 1.5)
+    ax.set_ylim(lo, 100.0)  # far from contact the normal may meet a distant part of the CS
+    ax.set_xlabel("s (mm, from the tip A)")
+    ax.set_ylabel("normal clearance d(s) (µm)")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def plot_profiles(analysis, settings: dict[str, Any]):
+    """FS and CS tooth profiles together: the FS tooth undeformed at the major axis position
+    r_m + u0 inside the CS tooth space, and the CS outline of three pitches."""
+    from .profile import flex_tooth, place_on_ring
+
+    plt = _mpl()
+    d, cs = analysis.design, analysis.cs
+    tooth = flex_tooth(d)
+    fig, ax = plt.subplots(figsize=(10, 3.8))
+    out = cs.outline()
+    pitch = 2 * math.pi / cs.z
+    for j in (-1, 0, 1):
+        ca, sa = math.cos(j * pitch), math.sin(j * pitch)
+        ax.plot(out[:, 0] * ca + out[:, 1] * sa, -out[:, 0] * sa + out[:, 1] * ca, color="k", lw=1.3,
+                label="circular spline" if j == 0 else None)  # fmt: skip
+    fs = np.vstack([tooth.outline_points(80, 12), tooth.outline()[-1].end])
+    for j in (-1, 0, 1):
+        q = place_on_ring(fs, -2 * math.pi * j / tooth.z, d.r_m + d.u0)
+        ax.plot(q[:, 0], q[:, 1], color="tab:blue", lw=1.1, label="flexspline (undeformed, at r_m + u0)" if j == 0 else None)
+    ax.set_aspect("equal")
+    ax.set_xlabel("$X_2$ (mm)")
+    ax.set_ylabel("$Y_2$ (mm)")
+    ax.set_title(f"{d.name}: tooth profiles ({cs.settings.get('cs_definition')} CS)")
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(alpha=0.3)
     _footer(fig, settings)

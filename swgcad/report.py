@@ -7,16 +7,17 @@ from typing import Any
 
 import numpy as np
 
-from .clearance import normal_clearance
-from .params import Design
-
 __all__ = ["conjugate_zone_rows", "second_conjugate_gap"]
 
 
 def second_conjugate_gap(cs, against=None) -> float:
-    """g2 (mm, SPEC.md §7): min over branch-II points of the clearance d(s, φ1_II(s)) against
-    the right flank of ``against`` (default: ``cs`` itself).  0 means true double contact."""
-    ref = cs if against is None else against
+    """g2 (mm, SPEC.md §7): min over the branch-II points of ``cs`` (a conjugate solve: the FS
+    poses at φ1_II(s)) of their normal clearance to ``against`` (a :class:`~swgcad.cs.CsCurve`;
+    default: the envelope CS of ``cs`` itself).  0 means true double contact; NaN if no
+    branch II exists."""
+    from .cs import curve_from_solve
+
+    ref = curve_from_solve(cs) if against is None else against
     m = cs.branch == 2
     if not m.any():
         return math.nan
@@ -24,12 +25,12 @@ def second_conjugate_gap(cs, against=None) -> float:
     inside = (R >= ref.r_tip) & (R <= ref.r_root)
     if not inside.any():
         return math.nan
-    d = normal_clearance(cs.points[m][inside], cs.normals[m][inside], ref.flank)
+    d = ref.clearance(cs.points[m][inside], cs.normals[m][inside])
     d = d[np.isfinite(d)]
     return float(d.min()) if d.size else math.nan
 
 
-def conjugate_zone_rows(design: Design, results: dict[str, Any]) -> list[dict[str, Any]]:
+def conjugate_zone_rows(results: dict[str, Any]) -> list[dict[str, Any]]:
     """One row per (mapping, branch): s and φ1 ranges of the points on the CS, and g2."""
     rows = []
     for mapping, cs in results.items():
@@ -47,3 +48,123 @@ def conjugate_zone_rows(design: Design, results: dict[str, Any]) -> list[dict[st
                 "g2_um": g2 * 1e3 if z.branch == 2 else math.nan,
             })  # fmt: skip
     return rows
+
+
+# --------------------------------------------------------------------------- analysis report
+_ROWS = [
+    ("cs_definition", "CS measured against", "{}"),
+    ("j_min_um", "backlash j_min (µm)", "{:.4f}"),
+    ("peak_um", "backlash peak (µm)", "{:.4f}"),
+    ("j_min_right_um", "j_min right flank (µm)", "{:.4f}"),
+    ("j_min_left_um", "j_min left flank (µm)", "{:.4f}"),
+    ("flank_clearance_min_um", "min flank clearance along the path (µm)", "{:.4f}"),
+    ("g2_um", "second-conjugate gap g2 (µm)", "{:.4f}"),
+    ("lost_motion_min_arcsec", "lost motion at the output, min (arcsec)", "{:.3f}"),
+    ("lost_motion_max_arcsec", "lost motion at the output, max (arcsec)", "{:.3f}"),
+    ("effective_height_mm", "effective meshing height h_e (mm)", "{:.4f}"),
+    ("flanks_in_contact_min", "flanks within 0.1 µm of the CS, min", "{}"),
+    ("flanks_in_contact_max", "flanks within 0.1 µm of the CS, max", "{}"),
+    ("teeth_overlapping_min", "teeth reaching above the CS tip circle, min", "{}"),
+    ("teeth_overlapping_max", "teeth reaching above the CS tip circle, max", "{}"),
+    ("contact_zone_deg", "contact zone of a right flank, φ1 (deg)", "{}"),
+    ("engagement_window_deg", "radial-overlap window, φ1 (deg)", "{}"),
+    ("fs_top_land_mm", "FS top land (mm)", "{:.4f}"),
+    ("cs_top_land_mm", "CS top land (mm)", "{:.4f}"),
+    ("cs_thickness_pitch_mm", "CS tooth thickness on r2 (mm)", "{:.4f}"),
+    ("radial_clearance_mm", "radial clearance at the CS root (mm)", "{:.4f}"),
+    ("trajectory_clear", "trajectory free of intersection", "{}"),
+    ("trajectory_max_overlap_um", "trajectory max overlap (µm)", "{:.4f}"),
+    ("interference", "flank interference", "{}"),
+]
+
+
+def _fmt(fmt: str, v: Any) -> str:
+    if v is None:
+        return "none"
+    if isinstance(v, list):
+        return "[" + ", ".join(f"{x:.3f}" for x in v) + "]"
+    if isinstance(v, dict):
+        return ", ".join(f"{k}={x:.4g}" if isinstance(x, float) else f"{k}={x}" for k, x in v.items())
+    try:
+        return fmt.format(v)
+    except (ValueError, TypeError):
+        return str(v)
+
+
+def summary_rows(analyses: dict[str, Any]) -> list[list[str]]:
+    """[label, value per design…] rows of the summary table."""
+    sums = {k: a.summary() for k, a in analyses.items()}
+    return [[label] + [_fmt(fmt, s[key]) for s in sums.values()] for key, label, fmt in _ROWS]
+
+
+def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
+    """``report.md``, ``report.json`` and the figures (PNG + SVG) for one or more analyses."""
+    from pathlib import Path
+
+    from ._io import write_text_atomic
+    from .backlash import clearance_along_flank
+    from .export import to_jsonable, write_json
+    from .plots import (
+        plot_backlash,
+        plot_conjugate_zones,
+        plot_flank_clearance,
+        plot_profiles,
+        plot_trajectory,
+        save_figure,
+    )
+    from .profile import flex_tooth
+
+    out = Path(out)
+    names = list(analyses)
+    figs: dict[str, list[str]] = {}
+    common = {"designs": ",".join(names)}
+    save_figure(plot_backlash(analyses, {**common, **_brief(next(iter(analyses.values())))}), out / "backlash", ("png", "svg"))
+    figs["backlash"] = ["backlash.png"]
+    for name, a in analyses.items():
+        st = _brief(a)
+        save_figure(plot_trajectory(a, st), out / f"trajectory_{name}", ("png", "svg"))
+        save_figure(plot_profiles(a, st), out / f"profiles_{name}", ("png", "svg"))
+        save_figure(plot_conjugate_zones({a.conjugate.settings["mapping"]: a.conjugate}, flex_tooth(a.design), st),
+                    out / f"conjugate_zones_{name}", ("png", "svg"))  # fmt: skip
+        b = a.backlash
+        k = int(np.argmin(b.j_right))
+        lo, hi = b.window
+        picks = np.unique(np.r_[b.phi1[k], np.linspace(lo * 0.5, hi * 0.8, 4)])
+        s, d = clearance_along_flank(a.design, a.cs, picks)
+        save_figure(plot_flank_clearance(s, d, picks, st, f"{name}: clearance along the right flank"),
+                    out / f"flank_clearance_{name}", ("png", "svg"))  # fmt: skip
+        figs[name] = [f"profiles_{name}.png", f"trajectory_{name}.png", f"conjugate_zones_{name}.png",
+                      f"flank_clearance_{name}.png"]  # fmt: skip
+    rows = summary_rows(analyses)
+    md = ["# swgcad meshing analysis: " + " vs ".join(names), ""]
+    md += ["| quantity | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    md += ["| " + " | ".join(r) + " |" for r in rows]
+    md += ["", "![backlash over a WG revolution](backlash.png)", ""]
+    for name in names:
+        md += [f"## {name}", ""]
+        md += [f"![{f}]({f})" for f in figs[name]]
+        md += ["", "Settings:", "", "```"]
+        md += [f"{k} = {v}" for k, v in analyses[name].settings.items()]
+        md += ["```", ""]
+    write_text_atomic(out / "report.md", "\n".join(md) + "\n")
+    data = {
+        name: {
+            "design": a.design.to_dict(),
+            "summary": a.summary(),
+            "settings": a.settings,
+            "backlash": {"psi_deg": np.degrees(a.backlash.psi), "J_right_um": a.backlash.J_right * 1e3,
+                         "J_left_um": a.backlash.J_left * 1e3, "phi1_deg": np.degrees(a.backlash.phi1),
+                         "j_right_um": a.backlash.j_right * 1e3, "engaged": a.backlash.engaged,
+                         "in_contact": a.backlash.in_contact},  # fmt: skip
+        }
+        for name, a in analyses.items()
+    }
+    write_json(out / "report.json", data)
+    return to_jsonable({n: a.summary() for n, a in analyses.items()})
+
+
+def _brief(a) -> dict[str, Any]:
+    s = a.settings
+    keys = ("design", "cs_definition", "mapping", "wg_shape", "evaluation_mapping", "evaluation_wg_shape",
+            "flank_allowance_um", "n_psi", "n_grid", "n_s")  # fmt: skip
+    return {k: s[k] for k in keys if k in s}
