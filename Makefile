@@ -20,6 +20,7 @@ $(STAMP_TEST): $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/swgcad profile --preset paper-optimized --out out/paper-optimized
 	$(VENV)/bin/swgcad conjugate --preset paper-optimized --out out/paper-optimized
+	$(VENV)/bin/swgcad analyze --preset paper-optimized --compare paper-initial --out out/paper-optimized
 	@echo "demo written to out/paper-optimized/"
 
 test: $(STAMP_TEST)

@@ -192,7 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
     sc.set_defaults(func=cmd_conjugate)
     sa = sub.add_parser("analyze", help="backlash, effective height, trajectory: report.md, report.json, figures")
     _design_args(sa)
-    sa.add_argument("--compare", metavar="OTHER", default=None, help="a second design (preset name or file) side by side")
+    sa.add_argument(
+        "--compare", metavar="OTHER", default=None, help="a second design (preset name or file) side by side"
+    )
     sa.set_defaults(func=cmd_analyze)
     return p
 

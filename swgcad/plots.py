@@ -14,8 +14,16 @@ import numpy as np
 
 from ._io import write_atomic
 
-__all__ = ["plot_profile", "plot_conjugate_zones", "plot_cs_profile", "plot_backlash", "plot_trajectory",
-           "plot_flank_clearance", "plot_profiles", "save_figure"]
+__all__ = [
+    "plot_profile",
+    "plot_conjugate_zones",
+    "plot_cs_profile",
+    "plot_backlash",
+    "plot_trajectory",
+    "plot_flank_clearance",
+    "plot_profiles",
+    "save_figure",
+]
 
 
 def _mpl():
@@ -275,7 +283,9 @@ def plot_profiles(analysis, settings: dict[str, Any]):
     fs = np.vstack([tooth.outline_points(80, 12), tooth.outline()[-1].end])
     for j in (-1, 0, 1):
         q = place_on_ring(fs, -2 * math.pi * j / tooth.z, d.r_m + d.u0)
-        ax.plot(q[:, 0], q[:, 1], color="tab:blue", lw=1.1, label="flexspline (undeformed, at r_m + u0)" if j == 0 else None)
+        ax.plot(
+            q[:, 0], q[:, 1], color="tab:blue", lw=1.1, label="flexspline (undeformed, at r_m + u0)" if j == 0 else None
+        )
     ax.set_aspect("equal")
     ax.set_xlabel("$X_2$ (mm)")
     ax.set_ylabel("$Y_2$ (mm)")

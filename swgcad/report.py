@@ -118,7 +118,9 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
     names = list(analyses)
     figs: dict[str, list[str]] = {}
     common = {"designs": ",".join(names)}
-    save_figure(plot_backlash(analyses, {**common, **_brief(next(iter(analyses.values())))}), out / "backlash", ("png", "svg"))
+    save_figure(
+        plot_backlash(analyses, {**common, **_brief(next(iter(analyses.values())))}), out / "backlash", ("png", "svg")
+    )
     figs["backlash"] = ["backlash.png"]
     for name, a in analyses.items():
         st = _brief(a)
@@ -152,10 +154,15 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
             "design": a.design.to_dict(),
             "summary": a.summary(),
             "settings": a.settings,
-            "backlash": {"psi_deg": np.degrees(a.backlash.psi), "J_right_um": a.backlash.J_right * 1e3,
-                         "J_left_um": a.backlash.J_left * 1e3, "phi1_deg": np.degrees(a.backlash.phi1),
-                         "j_right_um": a.backlash.j_right * 1e3, "engaged": a.backlash.engaged,
-                         "in_contact": a.backlash.in_contact},  # fmt: skip
+            "backlash": {
+                "psi_deg": np.degrees(a.backlash.psi),
+                "J_right_um": a.backlash.J_right * 1e3,
+                "J_left_um": a.backlash.J_left * 1e3,
+                "phi1_deg": np.degrees(a.backlash.phi1),
+                "j_right_um": a.backlash.j_right * 1e3,
+                "engaged": a.backlash.engaged,
+                "in_contact": a.backlash.in_contact,
+            },  # fmt: skip
         }
         for name, a in analyses.items()
     }

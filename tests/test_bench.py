@@ -20,3 +20,23 @@ def test_bench_conjugate_solve(benchmark, name):
 def test_bench_conjugate_solve_elliptical(benchmark):
     d = preset("paper-initial").with_(**{"wave_generator.shape": "elliptical"})
     benchmark(solve, d)
+
+
+@pytest.mark.parametrize("name", ["paper-initial", "paper-optimized"])
+def test_bench_backlash_360(benchmark, name):
+    """Issue 4: backlash distribution over 360 WG angles for one design ≤ 100 ms (CS given)."""
+    from swgcad.backlash import backlash
+    from swgcad.cs import cs_curve
+
+    d = preset(name)
+    cs = cs_curve(d)
+    b = benchmark(backlash, d, cs=cs, n_psi=360)
+    assert len(b.psi) == 360
+    assert benchmark.stats.stats.median <= 0.100
+
+
+def test_bench_backlash_360_with_cs(benchmark):
+    """The same including the conjugate solve of the CS it is measured against."""
+    from swgcad.backlash import backlash
+
+    benchmark(backlash, preset("paper-initial"), n_psi=360)

@@ -51,3 +51,29 @@ def test_conjugate_command(tmp_path, capsys):
     assert rows[0] == ["x_mm", "y_mm"] and len(rows) > 500
     for f in ("conjugate_zones.json", "conjugate_zones.csv", "conjugate_zones.png", "cs_flank.csv", "cs_profile.png"):
         assert (tmp_path / f).stat().st_size > 100, f
+
+
+def test_analyze_with_compare(tmp_path, capsys):
+    assert main(["analyze", "--preset", "paper-initial", "--compare", "paper-optimized", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "0.4550" in out and "0.4328" in out  # h_e of both designs, side by side
+    import json
+
+    data = json.loads((tmp_path / "report.json").read_text())
+    assert set(data) == {"paper-initial", "paper-optimized"}
+    s = data["paper-initial"]["summary"]
+    assert s["cs_definition"] == "envelope" and abs(s["j_min_um"]) < 0.02
+    assert len(data["paper-initial"]["backlash"]["psi_deg"]) == 360
+    md = (tmp_path / "report.md").read_text()
+    assert "backlash.png" in md and "| effective meshing height h_e (mm) | 0.4550 | 0.4328 |" in md
+    for f in ("backlash.png", "backlash.svg", "trajectory_paper-initial.png", "profiles_paper-optimized.png",
+              "flank_clearance_paper-initial.png", "conjugate_zones_paper-optimized.png"):  # fmt: skip
+        assert (tmp_path / f).stat().st_size > 5_000, f
+
+
+def test_analyze_bad_compare_exit_2(tmp_path, capsys):
+    assert (
+        main(["analyze", "--preset", "paper-initial", "--compare", str(tmp_path / "nope.toml"), "--out", str(tmp_path)])
+        == 2
+    )
+    assert "readable" in capsys.readouterr().err
