@@ -124,6 +124,21 @@ class Backlash:
     window: tuple[float, float]
     settings: dict[str, Any] = field(default_factory=dict)
 
+    def per_tooth(self, kin: Kinematics, psi: float = 0.0) -> list[dict[str, float]]:
+        """Per-tooth table at WG angle ψ (rad): every tooth whose tip reaches above the CS tip
+        circle, with its φ, φ1 and both flank clearances (µm)."""
+        phi = tooth_angles(kin.z1, kin.z2, np.array([psi]))[0]
+        grid = kin.phi(self.phi1)
+        rows = []
+        for k in np.argsort(phi):
+            p = phi[k]
+            if not grid[0] <= p <= grid[-1]:
+                continue
+            rows.append({"tooth": int(k), "phi_deg": math.degrees(p), "phi1_deg": math.degrees(float(kin.phi1_of_phi(np.array(p)))),
+                         "j_right_um": float(np.interp(p, grid, self.j_right)) * 1e3,
+                         "j_left_um": float(np.interp(-p, grid, self.j_right)) * 1e3})  # fmt: skip
+        return rows
+
     @property
     def J(self) -> NDArray[np.float64]:
         return np.minimum(self.J_right, self.J_left)

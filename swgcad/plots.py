@@ -114,7 +114,7 @@ def plot_conjugate_zones(results: dict[str, Any], tooth, settings: dict[str, Any
     """φ1* against s for both branches (seed §3.1), one panel per mapping in ``results``."""
     plt = _mpl()
     n = len(results)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n + 1, 4.6), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(1, n, figsize=(max(4.2 * n + 1, 8.0), 4.8), squeeze=False, sharey=True)
     g = tooth.geometry
     for ax, (name, cs) in zip(axes[0], results.items()):
         for br, c in ((1, "tab:blue"), (2, "tab:red"), (3, "tab:purple")):

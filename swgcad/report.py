@@ -104,6 +104,7 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
     from ._io import write_text_atomic
     from .backlash import clearance_along_flank
     from .export import to_jsonable, write_json
+    from .kinematics import kinematics
     from .plots import (
         plot_backlash,
         plot_conjugate_zones,
@@ -145,6 +146,18 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
     for name in names:
         md += [f"## {name}", ""]
         md += [f"![{f}]({f})" for f in figs[name]]
+        kin = kinematics(analyses[name].design)
+        pt = analyses[name].backlash.per_tooth(kin, 0.0)
+        md += [
+            "",
+            "Per-tooth clearance at ψ = 0 (teeth reaching above the CS tip circle; tooth 0 on the major axis):",
+            "",
+        ]
+        md += ["| tooth | φ (deg) | φ1 (deg) | j right (µm) | j left (µm) |", "|---|---|---|---|---|"]
+        md += [
+            f"| {r['tooth']} | {r['phi_deg']:.3f} | {r['phi1_deg']:.3f} | {r['j_right_um']:.4f} | {r['j_left_um']:.4f} |"
+            for r in pt
+        ]
         md += ["", "Settings:", "", "```"]
         md += [f"{k} = {v}" for k, v in analyses[name].settings.items()]
         md += ["```", ""]
