@@ -176,6 +176,111 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- optimize
+class _Progress:
+    """One status line on stderr: generation, best F, elapsed (the library only calls back)."""
+
+    def __init__(self, total: int, label: str) -> None:
+        self.total, self.label = total, label
+
+    def __call__(self, h: dict) -> None:
+        n = int(h["generation"])
+        width = 30
+        done = int(width * min(n, self.total) / max(self.total, 1))
+        best = f"  best F {h['best_F']:.5f}" if "best_F" in h else ""
+        sys.stderr.write(
+            f"\r{self.label} [{'#' * done}{'.' * (width - done)}] {n}/{self.total}{best}  {h['elapsed_s']:.1f} s"
+        )
+        sys.stderr.flush()
+        if n >= self.total:
+            sys.stderr.write("\n")
+
+
+def _weights(text: str) -> tuple[float, float]:
+    try:
+        w = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        w = ()
+    if len(w) != 2:
+        raise argparse.ArgumentTypeError(f"--weights must be two numbers like 0.7,0.3, not {text!r}")
+    return w  # type: ignore[return-value]
+
+
+def cmd_optimize(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .analysis import analyze
+    from .export import write_csv, write_json
+    from .optimize import DesignSpace, Objective, optimize, pareto_front
+    from .plots import plot_convergence, plot_pareto, save_figure
+    from .report import summary_rows
+
+    base = _load(args)
+    out = _out_dir(args, base)
+    space = DesignSpace(base)
+    obj = Objective(space, weights=args.weights)
+    res = optimize(obj, seed=args.seed, workers=args.workers, maxiter=args.maxiter, popsize=args.popsize,
+                   polish=args.polish, progress=_Progress(args.maxiter, "optimize"), name=f"{base.name}-opt")  # fmt: skip
+    if not res.evaluation.feasible:
+        print(f"swgcad: no feasible design found ({res.evaluation.reason}); widen the bounds or relax the constraints",
+              file=sys.stderr)  # fmt: skip
+        return 3
+    save_design(res.design, out / f"{res.design.name}.toml")
+    write_csv(out / "convergence.csv", ["generation", "best_F", "elapsed_s"],
+              [[h["generation"] for h in res.history], [h["best_F"] for h in res.history],
+               [h["elapsed_s"] for h in res.history]], [f"{k}={v}" for k, v in res.settings.items()])  # fmt: skip
+    save_figure(plot_convergence(res.history, {"seed": args.seed, "workers": args.workers, "weights": list(args.weights)}),
+                out / "convergence", ("png", "svg"))  # fmt: skip
+    print("analysing the initial and the optimized design at full resolution …", file=sys.stderr)
+    analyses = {base.name: analyze(base), res.design.name: analyze(res.design)}
+    e0 = obj.evaluate(space.x0())
+    rows = []
+    for k in space.names:
+        a, b = space.value(base, k), space.value(res.design, k)
+        rows.append([k, f"{a:.4f}", f"{b:.4f}", f"{(b - a) / a * 100:+.1f} %" if a else "-"])
+    s0, s1 = (a.summary() for a in analyses.values())
+    for key, label in (("j_min_um", "j_min (µm)"), ("peak_um", "peak (µm)"), ("g2_um", "g2 (µm)"),
+                       ("effective_height_mm", "h_e (mm)")):  # fmt: skip
+        a, b = s0[key], s1[key]
+        rows.append([label, f"{a:.4f}", f"{b:.4f}", f"{(b - a) / abs(a) * 100:+.1f} %" if abs(a) > 1e-9 else "-"])
+    rows.append(["objective F", f"{e0.F:.5f}", f"{res.evaluation.F:.5f}", ""])
+    md = [
+        f"# swgcad optimization of {base.name}",
+        "",
+        "| quantity | initial | optimized | change |",
+        "|---|---|---|---|",
+    ]
+    md += ["| " + " | ".join(r) + " |" for r in rows]
+    md += ["", f"{res.n_evaluations} evaluations in {res.elapsed_s:.1f} s ({res.evaluations_per_s:.0f}/s).", "",
+           "![convergence](convergence.png)", ""]  # fmt: skip
+    data = {"initial": base.to_dict(), "optimized": res.design.to_dict(), "rows": rows, "settings": res.settings,
+            "n_evaluations": res.n_evaluations, "elapsed_s": res.elapsed_s, "history": res.history,
+            "summary": {n: a.summary() for n, a in analyses.items()}}  # fmt: skip
+    if args.pareto:
+        front = pareto_front(obj, seed=args.seed, progress=_Progress(20, "pareto  "))
+        pts = {"initial": (max(s0[obj.resolved_metric + "_um"] if obj.resolved_metric != "j_min" else s0["j_min_um"], 0),
+                           s0["effective_height_mm"]),
+               "weighted-sum optimum": (max(res.evaluation.J_um, 0), res.evaluation.h_e_mm)}  # fmt: skip
+        save_figure(
+            plot_pareto(front, pts, {"metric": obj.resolved_metric, "seed": args.seed}), out / "pareto", ("png", "svg")
+        )
+        write_csv(out / "pareto.csv", ["J_um", "h_e_mm", *front["names"]],
+                  [front["J_um"], front["h_e_mm"], *np.asarray(front["x"]).T])  # fmt: skip
+        md += ["![Pareto front](pareto.png)", ""]
+        data["pareto"] = front
+    write_json(out / "optimize.json", data)
+    from ._io import write_text_atomic
+
+    write_text_atomic(out / "optimize.md", "\n".join(md) + "\n")
+    w = max(len(r[0]) for r in rows)
+    print(f"optimization of {base.name} -> {out / (res.design.name + '.toml')}")
+    for r in [["quantity", "initial", "optimized", "change"], *rows]:
+        print(f"  {r[0].ljust(w)}  {r[1]:>10}  {r[2]:>10}  {r[3]:>9}")
+    print(f"  {res.n_evaluations} evaluations in {res.elapsed_s:.1f} s ({res.evaluations_per_s:.0f}/s)")
+    del summary_rows
+    return 0
+
+
 # --------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="swgcad", description="Strain wave gear design with double-circular-arc teeth.")
@@ -196,6 +301,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--compare", metavar="OTHER", default=None, help="a second design (preset name or file) side by side"
     )
     sa.set_defaults(func=cmd_analyze)
+    so = sub.add_parser("optimize", help="optimize the tooth parameters: weighted sum (and --pareto front)")
+    _design_args(so)
+    so.add_argument("--weights", type=_weights, default=(0.7, 0.3), help="w1,w2 of F = w1*J/j_ref + w2*(1 - h_e/h_ref)")
+    so.add_argument("--seed", type=int, default=0, help="random seed (same seed, same result)")
+    so.add_argument("--workers", type=int, default=1, help="parallel evaluations (processes)")
+    so.add_argument("--maxiter", type=int, default=25, help="generations of differential evolution (default 25)")
+    so.add_argument("--popsize", type=int, default=8, help="population per variable (default 8)")
+    so.add_argument("--polish", action="store_true", help="finish with a bounded local L-BFGS-B step")
+    so.add_argument("--pareto", action="store_true", help="also the (J, h_e) Pareto front with NSGA-II")
+    so.set_defaults(func=cmd_optimize)
     return p
 
 

@@ -270,28 +270,20 @@ def _corner_fill(Q, curves: list, flank: NDArray[np.float64], r_tip: float, r_ro
     return Q[inw & outer & np.where(in_range, beyond, True)]
 
 
-def _close_to_tip(P, N, branch, curves, flank, normals, flank_branch, r_tip: float):
-    """Start the flank exactly on the tip circle: interpolate between the lowest flank point and
-    the nearest boundary point below r_a2 (the sampled flank would otherwise start up to a
-    sample spacing, ~0.2 µm, above it and leave a step at the CS tip corner)."""
-    R0 = float(np.hypot(*flank[0]))
-    if R0 <= r_tip + 1e-12:
+def _close_to_tip(curves, flank, normals, flank_branch, r_tip: float):
+    """Start the flank exactly on the tip circle, at the outermost angle any boundary curve
+    (branch or A/B/C/D trajectory) reaches at r_a2: the sampled flank would otherwise start up to
+    a sample spacing above it and leave the CS tip corner inside the swept region."""
+    T_tip = float(_outermost(np.array([r_tip]), curves)[0])
+    if not np.isfinite(T_tip):
         return flank, normals, flank_branch
-    R = np.hypot(P[:, 0], P[:, 1])
-    below = np.nonzero((R < r_tip) & (R > r_tip - 0.05))[0]
-    if below.size == 0:
-        return flank, normals, flank_branch
-    T = np.arctan2(P[below, 0], P[below, 1])
-    on = R[below] * (_outermost(R[below], curves) - T) <= BOUNDARY_TOL_MM
-    if not on.any():
-        return flank, normals, flank_branch
-    k = below[on][np.argmax(R[below][on])]
-    w = (r_tip - R[k]) / (R0 - R[k])
-    p = P[k] + w * (flank[0] - P[k])
-    p *= r_tip / np.hypot(*p)  # on the circle exactly (the chord is ~1e-10 mm off it)
-    n = N[k] + w * (normals[0] - N[k])
-    n /= np.linalg.norm(n)
-    return np.vstack([p, flank]), np.vstack([n, normals]), np.r_[np.int8(branch[k]), flank_branch]
+    R = np.hypot(flank[:, 0], flank[:, 1])
+    T = np.arctan2(flank[:, 0], flank[:, 1])
+    keep = (R > r_tip + 1e-12) & (T < T_tip)  # the new first point replaces anything at or below it
+    p = np.array([[r_tip * math.sin(T_tip), r_tip * math.cos(T_tip)]])
+    n0 = normals[keep][:1] if keep.any() else normals[:1]
+    b0 = flank_branch[keep][:1] if keep.any() else flank_branch[:1]
+    return np.vstack([p, flank[keep]]), np.vstack([n0, normals[keep]]), np.r_[b0, flank_branch[keep]]
 
 
 def _strictly_receding(flank: NDArray[np.float64], branch: NDArray[np.int8]) -> NDArray[np.bool_]:
@@ -457,7 +449,8 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
     R = np.hypot(P[:, 0], P[:, 1])
     in_window = (R >= r_tip - 1e-12) & (R <= r_root + 1e-12)
     valid = in_window.copy()
-    corner_q, corner_curves = _corner_trajectories(kin, tooth, grid_lo, grid_hi)
+    n_corner = 4001 if a.n_profile >= 1000 else 1001  # fewer in the optimizer's fast sampling
+    corner_q, corner_curves = _corner_trajectories(kin, tooth, grid_lo, grid_hi, n_corner)
     valid[in_window], curves = _on_boundary(roots, P, in_window, corner_curves)
     if not valid.any():
         raise ParameterError(
@@ -475,7 +468,7 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
     is_traj = np.concatenate([np.zeros(len(conj), bool), np.ones(len(corner_pts), bool)])[order2][keep]
     nrm = np.concatenate([N[valid][order], np.zeros((len(corner_pts), 2))])[order2][keep]
     nrm[is_traj] = _polyline_normals(flank[is_traj], flank)
-    flank, flank_normals, flank_branch = _close_to_tip(P, N, roots.branch, curves, flank, nrm, flank_branch, r_tip)
+    flank, flank_normals, flank_branch = _close_to_tip(curves, flank, nrm, flank_branch, r_tip)
     zones = []
     for br in np.unique(roots.branch):
         m = roots.branch == br

@@ -24,6 +24,7 @@ from .params import MAPPINGS, WG_SHAPES, Design
 __all__ = ["NeutralCurve", "Kinematics", "Angles", "kinematics"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
+_GL8_X, _GL8_W = np.polynomial.legendre.leggauss(8)
 
 
 @dataclass(frozen=True)
@@ -108,6 +109,17 @@ class NeutralCurve:
         """S(φ1) = ∫₀^φ1 √(r² + r'²) dφ1 (mm), 32-point Gauss–Legendre (exact to rounding
         for these analytic curves)."""
         phi1 = np.asarray(phi1, dtype=float)
+        if phi1.ndim == 1 and phi1.size > 256 and np.all(np.diff(phi1) > 0):
+            # a sorted grid: integrate interval by interval (8 nodes each) and accumulate
+            edges = np.concatenate([[min(0.0, phi1[0])], phi1]) if phi1[0] > 0 else phi1
+            a, b = edges[:-1], edges[1:]
+            mid, half = 0.5 * (a + b), 0.5 * (b - a)
+            part = (self.speed(mid[:, None] + half[:, None] * _GL8_X) @ _GL8_W) * half
+            S = np.concatenate([[0.0], np.cumsum(part)])
+            # S is now relative to edges[0]; shift so that S(0) = 0
+            S0 = float(self.arc_length(np.array(edges[0])))
+            S = S + S0
+            return S[1:] if phi1[0] > 0 else S
         half = 0.5 * phi1[..., None]
         nodes = half * (_GL_X + 1.0)
         return (self.speed(nodes) @ _GL_W) * half[..., 0]

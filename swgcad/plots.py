@@ -295,3 +295,36 @@ def plot_profiles(analysis, settings: dict[str, Any]):
     _footer(fig, settings)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
+
+
+def plot_convergence(history: list[dict[str, float]], settings: dict[str, Any]):
+    """Best objective value per generation."""
+    plt = _mpl()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    g = [h["generation"] for h in history]
+    ax.plot(g, [h["best_F"] for h in history], "o-", ms=3)
+    ax.set_xlabel("generation")
+    ax.set_ylabel("best F = w1·J/j_ref + w2·(1 − h_e/h_ref)")
+    ax.set_title("differential evolution: convergence")
+    ax.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    return fig
+
+
+def plot_pareto(front: dict[str, Any], points: dict[str, tuple[float, float]], settings: dict[str, Any]):
+    """The (J, h_e) Pareto front with labelled designs (initial, weighted-sum optimum)."""
+    plt = _mpl()
+    fig, ax = plt.subplots(figsize=(7, 5))
+    if len(front["J_um"]):
+        ax.plot(front["J_um"], front["h_e_mm"], "o-", ms=4, color="tab:blue", label="NSGA-II front")
+    for (label, (J, h)), m in zip(points.items(), ("s", "*", "D", "^")):
+        ax.plot([J], [h], m, ms=10, label=label)
+    ax.set_xlabel(f"backlash metric J = {settings.get('metric', '')} (µm)")
+    ax.set_ylabel("effective meshing height h_e (mm)")
+    ax.set_title("trade-off of backlash and meshing height")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    return fig

@@ -40,3 +40,26 @@ def test_bench_backlash_360_with_cs(benchmark):
     from swgcad.backlash import backlash
 
     benchmark(backlash, preset("paper-initial"), n_psi=360)
+
+
+def test_bench_objective_evaluation(benchmark):
+    """Issue 5: one objective evaluation well under 20 ms (paper case, envelope / g2)."""
+    from swgcad.optimize import DesignSpace, Objective
+
+    sp = DesignSpace(preset("paper-initial"))
+    ob = Objective(sp)
+    x = sp.x0()
+    e = benchmark(ob.evaluate, x)
+    assert e.feasible
+    assert benchmark.stats.stats.median <= 0.015
+
+
+def test_bench_paper_optimization_two_workers(benchmark):
+    """Issue 5: the paper-case optimization, default budget, two workers, ≤ 60 s wall."""
+    from swgcad.optimize import DesignSpace, Objective, optimize
+
+    ob = Objective(DesignSpace(preset("paper-initial")))
+    res = benchmark.pedantic(optimize, args=(ob,), kwargs={"seed": 0, "workers": 2}, rounds=1, iterations=1)
+    benchmark.extra_info["evaluations"] = res.n_evaluations
+    benchmark.extra_info["evaluations_per_s"] = res.evaluations_per_s
+    assert res.elapsed_s <= 60
