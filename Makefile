@@ -21,7 +21,8 @@ demo: $(STAMP)
 	$(VENV)/bin/swgcad profile --preset paper-optimized --out out/paper-optimized
 	$(VENV)/bin/swgcad conjugate --preset paper-optimized --out out/paper-optimized
 	$(VENV)/bin/swgcad analyze --preset paper-optimized --compare paper-initial --out out/paper-optimized
-	@echo "demo written to out/paper-optimized/"
+	$(VENV)/bin/swgcad optimize --preset paper-initial --seed 0 --workers 2 --pareto --out out/paper-initial-opt
+	@echo "demo written to out/paper-optimized/ and out/paper-initial-opt/"
 
 test: $(STAMP_TEST)
 	$(VENV)/bin/ruff check swgcad tests

@@ -242,7 +242,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     for key, label in (("j_min_um", "j_min (µm)"), ("peak_um", "peak (µm)"), ("g2_um", "g2 (µm)"),
                        ("effective_height_mm", "h_e (mm)")):  # fmt: skip
         a, b = s0[key], s1[key]
-        rows.append([label, f"{a:.4f}", f"{b:.4f}", f"{(b - a) / abs(a) * 100:+.1f} %" if abs(a) > 1e-9 else "-"])
+        rows.append([label, f"{a:.4f}", f"{b:.4f}", f"{(b - a) / abs(a) * 100:+.1f} %" if abs(a) >= 0.01 else "-"])
     rows.append(["objective F", f"{e0.F:.5f}", f"{res.evaluation.F:.5f}", ""])
     md = [
         f"# swgcad optimization of {base.name}",
