@@ -183,7 +183,8 @@ def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_g
     kin = kinematics(design)
     tooth = flex_tooth(design)
     lo, hi = engagement_window(kin, tooth, cs.r_tip)
-    lo = -(hi := max(hi, -lo))  # symmetric, so the left flank reads the same grid
+    hi = max(hi, -lo)  # a symmetric window, so the left flank reads the same grid
+    lo = -hi
     # the grid is uniform in φ (where the teeth are), mapped once to φ1
     phi_lo, phi_hi = (float(v) for v in kin.phi(np.array([lo, hi])))
     phi_grid = np.linspace(phi_lo, phi_hi, n_grid)

@@ -213,7 +213,6 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     from .export import write_csv, write_json
     from .optimize import DesignSpace, Objective, optimize, pareto_front
     from .plots import plot_convergence, plot_pareto, save_figure
-    from .report import summary_rows
 
     base = _load(args)
     out = _out_dir(args, base)
@@ -258,8 +257,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             "summary": {n: a.summary() for n, a in analyses.items()}}  # fmt: skip
     if args.pareto:
         front = pareto_front(obj, seed=args.seed, progress=_Progress(20, "pareto  "))
-        pts = {"initial": (max(s0[obj.resolved_metric + "_um"] if obj.resolved_metric != "j_min" else s0["j_min_um"], 0),
-                           s0["effective_height_mm"]),
+        pts = {"initial": (max(e0.J_um, 0.0) if e0.feasible else math.nan, s0["effective_height_mm"]),
                "weighted-sum optimum": (max(res.evaluation.J_um, 0), res.evaluation.h_e_mm)}  # fmt: skip
         save_figure(
             plot_pareto(front, pts, {"metric": obj.resolved_metric, "seed": args.seed}), out / "pareto", ("png", "svg")
@@ -277,7 +275,6 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     for r in [["quantity", "initial", "optimized", "change"], *rows]:
         print(f"  {r[0].ljust(w)}  {r[1]:>10}  {r[2]:>10}  {r[3]:>9}")
     print(f"  {res.n_evaluations} evaluations in {res.elapsed_s:.1f} s ({res.evaluations_per_s:.0f}/s)")
-    del summary_rows
     return 0
 
 

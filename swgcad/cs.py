@@ -190,8 +190,8 @@ class CsCurve:
         th = np.arctan2(shifted[:, 0], shifted[:, 1])
         R = np.hypot(shifted[:, 0], shifted[:, 1])
         th[0], th[-1] = 0.0, self.half_pitch
-        keep = np.r_[True, np.diff(th) > 0]
-        keep &= np.r_[np.maximum.accumulate(th)[:-1] < th[1:], True] | (np.arange(len(th)) == 0)
+        # keep Θ strictly increasing: drop a vertex the offset pushed behind an earlier one
+        keep = th > np.maximum.accumulate(np.r_[-np.inf, th[:-1]])
         flank = self.flank
         settings = {**self.settings, "offset_mm": a_mm}
         return CsCurve(th[keep], R[keep], flank, self.r_tip + a_mm, self.r_root + a_mm, self.z, settings)

@@ -191,8 +191,8 @@ class OptimizationResult:
         return self.n_evaluations / self.elapsed_s if self.elapsed_s > 0 else math.nan
 
 
-class _Counted:
-    """Picklable wrapper that counts calls (per process; DE reports nfev itself)."""
+class _Minimised:
+    """A plain picklable callable for the worker processes of differential evolution."""
 
     def __init__(self, objective: Objective) -> None:
         self.objective = objective
@@ -222,7 +222,7 @@ def optimize(objective: Objective, *, seed: int = 0, workers: int = 1, maxiter: 
             progress(h)
 
     res = differential_evolution(
-        _Counted(objective), bounds, seed=seed, workers=workers, maxiter=maxiter, popsize=popsize,
+        _Minimised(objective), bounds, seed=seed, workers=workers, maxiter=maxiter, popsize=popsize,
         polish=polish, updating="deferred", callback=cb, x0=space.x0(), tol=0, atol=0,
     )  # fmt: skip
     elapsed = time.perf_counter() - t0
