@@ -61,6 +61,29 @@ def save_figure(fig, path: str | Path, formats: Iterable[str] = ("png",)) -> lis
     return out
 
 
+def _draw_cs(ax, cs) -> float:
+    """Three pitches of the CS outline around tooth space 0; returns the pitch angle."""
+    out = cs.outline()
+    pitch = 2 * math.pi / cs.z
+    for j in (-1, 0, 1):
+        ca, sa = math.cos(j * pitch), math.sin(j * pitch)
+        ax.plot(out[:, 0] * ca + out[:, 1] * sa, -out[:, 0] * sa + out[:, 1] * ca, color="k", lw=1.3,
+                label="circular spline" if j == 0 else None)  # fmt: skip
+    return pitch
+
+
+def _finish_s2(fig, ax, title: str, settings: dict[str, Any]):
+    """Labels, legend, grid and the settings footer of a figure drawn in the CS frame S2."""
+    ax.set_xlabel("$X_2$ (mm)")
+    ax.set_ylabel("$Y_2$ (mm)")
+    ax.set_title(title)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
 def plot_profile(tooth, design, settings: dict[str, Any]):
     """The flexspline DCA tooth in S1: segments coloured, arc centres, pitch line, normals."""
     from .profile import SEGMENT_NAMES, sample_segment
@@ -163,14 +186,8 @@ def plot_cs_profile(cs, tooth, kin, settings: dict[str, Any], n_poses: int = 41)
     ax.set_aspect("equal")
     ax.set_xlim(-1.05 * cs.r_root * math.sin(half), 1.05 * cs.r_root * math.sin(half))
     ax.set_ylim(cs.r_tip - 0.35, cs.r_root + 0.08)
-    ax.set_xlabel("$X_2$ (mm)")
-    ax.set_ylabel("$Y_2$ (mm)")
-    ax.set_title(f"{settings.get('design', '')}: CS tooth space and the FS tooth in mesh ({cs.settings['mapping']})")
-    ax.legend(fontsize=7, loc="lower right")
-    ax.grid(alpha=0.3)
-    _footer(fig, settings)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
+    return _finish_s2(fig, ax, f"{settings.get('design', '')}: CS tooth space and the FS tooth in mesh "
+                      f"({cs.settings['mapping']})", settings)  # fmt: skip
 
 
 def plot_backlash(analyses: dict[str, Any], settings: dict[str, Any]):
@@ -215,12 +232,7 @@ def plot_trajectory(analysis, settings: dict[str, Any], n_poses: int = 31):
     kin, tooth = kinematics(d), flex_tooth(d)
     cs, tr = analysis.cs, analysis.trajectory
     fig, ax = plt.subplots(figsize=(8, 7))
-    out = cs.outline()
-    pitch = 2 * math.pi / cs.z
-    for j in (-1, 0, 1):
-        ca, sa = math.cos(j * pitch), math.sin(j * pitch)
-        ax.plot(out[:, 0] * ca + out[:, 1] * sa, -out[:, 0] * sa + out[:, 1] * ca, color="k", lw=1.3,
-                label="circular spline" if j == 0 else None)  # fmt: skip
+    pitch = _draw_cs(ax, cs)
     outline = tooth.outline_points(40, 6)
     lo, hi = analysis.backlash.window
     for p in np.linspace(lo, hi, n_poses):
@@ -235,14 +247,8 @@ def plot_trajectory(analysis, settings: dict[str, Any], n_poses: int = 31):
     w = 1.6 * cs.r_root * math.sin(pitch / 2)
     ax.set_xlim(-w, w)
     ax.set_ylim(cs.r_tip - 0.9, cs.r_root + 0.1)
-    ax.set_xlabel("$X_2$ (mm)")
-    ax.set_ylabel("$Y_2$ (mm)")
-    ax.set_title(f"{d.name}: FS tooth trajectory in the CS ({cs.settings.get('cs_definition')}): {verdict}")
-    ax.legend(fontsize=7, loc="lower right")
-    ax.grid(alpha=0.3)
-    _footer(fig, settings)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
+    return _finish_s2(fig, ax, f"{d.name}: FS tooth trajectory in the CS ({cs.settings.get('cs_definition')}): {verdict}",
+                      settings)  # fmt: skip
 
 
 def plot_flank_clearance(s, d, phi1, settings: dict[str, Any], title: str):
@@ -274,12 +280,7 @@ def plot_profiles(analysis, settings: dict[str, Any]):
     d, cs = analysis.design, analysis.cs
     tooth = flex_tooth(d)
     fig, ax = plt.subplots(figsize=(10, 3.8))
-    out = cs.outline()
-    pitch = 2 * math.pi / cs.z
-    for j in (-1, 0, 1):
-        ca, sa = math.cos(j * pitch), math.sin(j * pitch)
-        ax.plot(out[:, 0] * ca + out[:, 1] * sa, -out[:, 0] * sa + out[:, 1] * ca, color="k", lw=1.3,
-                label="circular spline" if j == 0 else None)  # fmt: skip
+    _draw_cs(ax, cs)
     fs = np.vstack([tooth.outline_points(80, 12), tooth.outline()[-1].end])
     for j in (-1, 0, 1):
         q = place_on_ring(fs, -2 * math.pi * j / tooth.z, d.r_m + d.u0)
@@ -287,14 +288,7 @@ def plot_profiles(analysis, settings: dict[str, Any]):
             q[:, 0], q[:, 1], color="tab:blue", lw=1.1, label="flexspline (undeformed, at r_m + u0)" if j == 0 else None
         )
     ax.set_aspect("equal")
-    ax.set_xlabel("$X_2$ (mm)")
-    ax.set_ylabel("$Y_2$ (mm)")
-    ax.set_title(f"{d.name}: tooth profiles ({cs.settings.get('cs_definition')} CS)")
-    ax.legend(fontsize=7, loc="lower right")
-    ax.grid(alpha=0.3)
-    _footer(fig, settings)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
+    return _finish_s2(fig, ax, f"{d.name}: tooth profiles ({cs.settings.get('cs_definition')} CS)", settings)
 
 
 def plot_convergence(history: list[dict[str, float]], settings: dict[str, Any]):
