@@ -47,6 +47,7 @@ __all__ = [
     "flex_tooth",
     "wave_kinematics",
     "circular_spline",
+    "build",
 ]
 
 
@@ -71,3 +72,11 @@ def circular_spline(design: Design, *, mapping: str | None = None, shape: str | 
     from .conjugate import solve
 
     return solve(design, mapping=mapping, shape=shape)
+
+
+def build(design: Design, **kw: Any):
+    """Solids of ``design`` (flexspline, circular spline, wave generator) as a
+    :class:`swgcad.cad.parts.Parts`; loads the CAD kernel on first use."""
+    from .cad.parts import build as _build
+
+    return _build(design, **kw)

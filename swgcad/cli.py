@@ -278,6 +278,50 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- design (CAD)
+def cmd_design(args: argparse.Namespace) -> int:
+    import time
+
+    design = _load(args)
+    out = _out_dir(args, design)
+    formats = tuple(f.strip().lower() for f in args.formats.split(",") if f.strip())
+    bad = [f for f in formats if f not in ("step", "stl", "dxf", "svg")]
+    if bad:
+        print(f"swgcad: error: --formats {','.join(bad)} unknown; allowed: step, stl, dxf, svg", file=sys.stderr)
+        return 2
+    if args.variant != "ring":
+        print(
+            "swgcad: error: --variant cup is not built yet (only ring); see the README's known limits", file=sys.stderr
+        )
+        return 2
+    if not args.chord_um > 0:
+        print("swgcad: error: --chord-um must be > 0", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    print("building solids (loading the CAD kernel) …", file=sys.stderr, flush=True)
+    from .cad.export import export_all
+    from .cad.parts import build as build_parts
+    from .export import write_json
+
+    parts = build_parts(design)
+    print("exporting …", file=sys.stderr, flush=True)
+    written = export_all(parts, out, formats, chord_mm=args.chord_um * 1e-3, psi_deg=args.wg_angle,
+                         cs_as="polyline" if args.dxf_polyline else "spline")  # fmt: skip
+    write_json(out / "cad_report.json", {"design": design.to_dict(), "parts": parts.report, "exports": written,
+                                          "chord_um": args.chord_um, "wg_angle_deg": args.wg_angle})  # fmt: skip
+    r = parts.report
+    rows = [
+        ("flexspline", f"volume {r['fs_volume_mm3']:.3f} mm3, bore {r['fs_bore_diameter_mm']:.4f} mm"),
+        ("circular spline", f"volume {r['cs_volume_mm3']:.3f} mm3, OD {r['cs_outer_diameter_mm']:.3f} mm"),
+        ("CS flank B-spline", f"max deviation {r['cs_fit_max_dev_um']:.4f} µm from the conjugate points"),
+        ("wave generator", f"volume {r['wg_volume_mm3']:.3f} mm3, bearing {r['wg_bearing_mm']:.3f} mm"),
+        ("files", f"{len(written['files'])} in {out}"),
+        ("time", f"{time.perf_counter() - t0:.1f} s"),
+    ]
+    print(_table(rows, f"CAD: {design.name}"))
+    return 0
+
+
 # --------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="swgcad", description="Strain wave gear design with double-circular-arc teeth.")
@@ -308,6 +352,16 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--polish", action="store_true", help="finish with a bounded local L-BFGS-B step")
     so.add_argument("--pareto", action="store_true", help="also the (J, h_e) Pareto front with NSGA-II")
     so.set_defaults(func=cmd_optimize)
+    sd = sub.add_parser("design", help="solids of FS, CS, WG and the assembly: STEP, STL, DXF, SVG")
+    _design_args(sd)
+    sd.add_argument("--variant", choices=["ring", "cup"], default="ring", help="flexspline variant (cup: not yet)")
+    sd.add_argument(
+        "--formats", default="step,stl,dxf", help="comma list of step, stl, dxf, svg (default step,stl,dxf)"
+    )
+    sd.add_argument("--chord-um", type=float, default=1.0, help="STL chord tolerance in µm (default 1)")
+    sd.add_argument("--wg-angle", type=float, default=0.0, help="WG angle of the assembly, deg (default 0)")
+    sd.add_argument("--dxf-polyline", action="store_true", help="CS flanks in the DXF as fine polylines, not SPLINE")
+    sd.set_defaults(func=cmd_design)
     return p
 
 

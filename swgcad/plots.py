@@ -322,3 +322,30 @@ def plot_pareto(front: dict[str, Any], points: dict[str, tuple[float, float]], s
     _footer(fig, settings)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
     return fig
+
+
+def plot_drawing(loops: dict[str, list], settings: dict[str, Any], detail_center=(0.0, 28.3), detail_half=1.2):
+    """A 2-D drawing of the part outlines (top view) with a detail of the mesh at the major axis."""
+    plt = _mpl()
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 6.5))
+    colours = {"flexspline": "tab:blue", "circular spline": "k", "wave generator": "tab:orange"}
+    for name, ls in loops.items():
+        for i, lp in enumerate(ls):
+            closed = np.vstack([lp, lp[:1]])
+            for a in (ax, ax2):
+                a.plot(closed[:, 0], closed[:, 1], color=colours.get(name, "k"), lw=0.5 if a is ax else 1.0,
+                       label=name if (i == 0 and a is ax) else None)  # fmt: skip
+    for a in (ax, ax2):
+        a.set_aspect("equal")
+        a.grid(alpha=0.3)
+        a.set_xlabel("X (mm)")
+        a.set_ylabel("Y (mm)")
+    cx, cy = detail_center
+    ax2.set_xlim(cx - detail_half, cx + detail_half)
+    ax2.set_ylim(cy - 0.8 * detail_half, cy + 0.8 * detail_half)
+    ax.set_title(f"{settings.get('design', '')}: outlines (undeformed FS, CS, WG cam)")
+    ax2.set_title("detail at the major axis")
+    ax.legend(fontsize=8, loc="upper right")
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    return fig

@@ -4,5 +4,6 @@ Import it explicitly (``import swgcad.cad``); ``import swgcad`` never loads a ke
 """
 
 from .interop import to_build123d, to_cadquery
+from .parts import Parts, build
 
-__all__ = ["to_build123d", "to_cadquery"]
+__all__ = ["to_build123d", "to_cadquery", "Parts", "build"]
