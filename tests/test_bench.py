@@ -63,3 +63,56 @@ def test_bench_paper_optimization_two_workers(benchmark):
     benchmark.extra_info["evaluations"] = res.n_evaluations
     benchmark.extra_info["evaluations_per_s"] = res.evaluations_per_s
     assert res.elapsed_s <= 60
+
+
+@pytest.fixture(scope="module")
+def _kernel_loaded():
+    import cadquery  # noqa: F401  - importing the kernel is not part of building
+
+    return True
+
+
+def test_bench_cad_build_fs_cs(benchmark, _kernel_loaded):
+    """Issue 6: FS + CS solids of the paper case (160/162 teeth) ≤ 5 s (kernel already loaded)."""
+    import resource
+
+    from swgcad.cad.parts import build
+
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    parts = benchmark.pedantic(build, args=(preset("paper-optimized"),), rounds=2, iterations=1)
+    benchmark.extra_info["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    benchmark.extra_info["rss_growth_mb"] = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
+    assert parts.report["build_fs_s"] + parts.report["build_cs_s"] <= 5.0
+
+
+@pytest.fixture(scope="module")
+def _parts(_kernel_loaded):
+    from swgcad.cad.parts import build
+
+    return build(preset("paper-optimized"))
+
+
+def test_bench_step_fs_cs(benchmark, _parts, tmp_path):
+    """Issue 6: STEP of FS and CS ≤ 3 s."""
+    from swgcad.cad.export import write_step
+
+    def run():
+        write_step(_parts.fs, tmp_path / "fs.step")
+        write_step(_parts.cs, tmp_path / "cs.step")
+
+    benchmark.pedantic(run, rounds=2, iterations=1)
+    assert benchmark.stats.stats.median <= 3.0
+
+
+def test_bench_stl_fs_cs_1um(benchmark, _parts, tmp_path):
+    """Issue 6: STL of FS and CS at a 1 µm chord tolerance ≤ 5 s."""
+    from swgcad.cad.export import write_prism_stl
+
+    b = _parts.design.gear.face_width_mm
+
+    def run():
+        write_prism_stl(_parts.profiles["flexspline"], b, tmp_path / "fs.stl", 1e-3)
+        write_prism_stl(_parts.profiles["circular spline"], b, tmp_path / "cs.stl", 1e-3)
+
+    benchmark.pedantic(run, rounds=3, iterations=1)
+    assert benchmark.stats.stats.median <= 5.0

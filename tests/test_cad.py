@@ -244,3 +244,24 @@ def test_bad_dimensions_are_parameter_errors():
         build(preset("paper-initial"), outer_diameter_mm=50.0)
     with pytest.raises(ParameterError, match="bore_diameter_mm"):
         build(preset("paper-initial"), bore_diameter_mm=60.0)
+
+
+def test_cli_design_writes_the_drive(tmp_path, capsys):
+    from swgcad.cli import main
+
+    assert main(["design", "--preset", "paper-initial", "--formats", "step,stl,dxf,svg", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "max deviation" in out
+    for f in ("flexspline.step", "circular_spline.step", "wave_generator.step", "assembly.step", "flexspline.stl",
+              "circular_spline.stl", "outlines.dxf", "drawing.svg", "assembly.png", "design.toml", "cad_report.json"):  # fmt: skip
+        assert (tmp_path / f).stat().st_size > 300, f
+    assert not list(tmp_path.glob(".*"))  # no half-written temporary files left
+
+
+def test_cli_design_bad_formats_and_variant(tmp_path, capsys):
+    from swgcad.cli import main
+
+    assert main(["design", "--preset", "paper-initial", "--formats", "iges", "--out", str(tmp_path)]) == 2
+    assert "iges" in capsys.readouterr().err
+    assert main(["design", "--preset", "paper-initial", "--variant", "cup", "--out", str(tmp_path)]) == 2
+    assert "cup" in capsys.readouterr().err

@@ -199,6 +199,35 @@ def write_svg(parts: Parts, path: str | Path, chord_mm: float = 2e-3) -> list[Pa
     return save_figure(fig, Path(path).with_suffix(""), ("svg", "png"))
 
 
+def write_assembly_picture(parts: Parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float = 2e-3) -> list[Path]:
+    """PNG/SVG picture of the assembly at WG angle ψ: CS, the deformed flexspline, the cam."""
+    from ..plots import plot_drawing, save_figure
+    from .deformed import deformed_fs
+
+    cq_fs = deformed_fs(parts.design, math.radians(psi_deg))
+    bottom = [f for f in cq_fs.Faces() if f.BoundingBox().zmax < 1e-3][0]
+    loops_fs = [_discretise(w.Edges(), chord_mm) for w in [bottom.outerWire(), *bottom.innerWires()]]
+    wg = parts.profiles["wave generator"]
+    rot = math.radians(psi_deg)
+
+    def turn(p):
+        c, s_ = math.cos(rot), math.sin(rot)
+        return np.stack([p[:, 0] * c + p[:, 1] * s_, -p[:, 0] * s_ + p[:, 1] * c], axis=1)
+
+    loops = {
+        "circular spline": [_discretise(parts.profiles["circular spline"][0], chord_mm),
+                            _discretise(parts.profiles["circular spline"][1][0], chord_mm)],
+        "flexspline": loops_fs,
+        "wave generator": [turn(_discretise(wg[0], chord_mm)), turn(_discretise(wg[1][0], chord_mm))],
+    }  # fmt: skip
+    d = parts.design
+    fig = plot_drawing(loops, {"design": d.name, "wg_angle_deg": psi_deg, "z1": d.gear.z_flex, "z2": d.gear.z_circ,
+                               "deflection_mm": d.u0}, detail_center=(d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot)))  # fmt: skip
+    fig.axes[0].set_title(f"{d.name}: assembly at WG angle {psi_deg:g}° (flexspline deformed)")
+    fig.axes[1].set_title("detail at the WG major axis")
+    return save_figure(fig, Path(path).with_suffix(""), ("png", "svg"))
+
+
 def export_all(parts: Parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
                psi_deg: float = 0.0, cs_as: str = "spline") -> dict[str, Any]:  # fmt: skip
     """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV."""
@@ -234,6 +263,7 @@ def export_all(parts: Parts, out: str | Path, formats: tuple[str, ...] = ("step"
     if "svg" in formats:
         t0 = time.perf_counter()
         written["files"] += [str(p) for p in write_svg(parts, out / "drawing.svg")]
+        written["files"] += [str(p) for p in write_assembly_picture(parts, out / "assembly.png", psi_deg)]
         written["timings_s"]["svg"] = time.perf_counter() - t0
     save_design(parts.design, out / "design.toml")
     save_design(parts.design, out / "design.json")
