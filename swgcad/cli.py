@@ -289,11 +289,15 @@ def cmd_design(args: argparse.Namespace) -> int:
     if bad:
         print(f"swgcad: error: --formats {','.join(bad)} unknown; allowed: step, stl, dxf, svg", file=sys.stderr)
         return 2
-    if args.variant != "ring":
-        print(
-            "swgcad: error: --variant cup is not built yet (only ring); see the README's known limits", file=sys.stderr
-        )
-        return 2
+    bolts = None
+    if args.bolt_holes:
+        try:
+            n, dia, pcd = args.bolt_holes.split(",")
+            bolts = (int(n), float(dia), float(pcd))
+        except ValueError:
+            print(f"swgcad: error: --bolt-holes must be COUNT,DIAMETER,PCD (e.g. 12,2.5,61.5), not {args.bolt_holes!r}",
+                  file=sys.stderr)  # fmt: skip
+            return 2
     if not args.chord_um > 0:
         print("swgcad: error: --chord-um must be > 0", file=sys.stderr)
         return 2
@@ -303,7 +307,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     from .cad.parts import build as build_parts
     from .export import write_json
 
-    parts = build_parts(design)
+    parts = build_parts(design, variant=args.variant, bolt_holes=bolts)
     print("exporting …", file=sys.stderr, flush=True)
     written = export_all(parts, out, formats, chord_mm=args.chord_um * 1e-3, psi_deg=args.wg_angle,
                          cs_as="polyline" if args.dxf_polyline else "spline")  # fmt: skip
@@ -354,7 +358,13 @@ def build_parser() -> argparse.ArgumentParser:
     so.set_defaults(func=cmd_optimize)
     sd = sub.add_parser("design", help="solids of FS, CS, WG and the assembly: STEP, STL, DXF, SVG")
     _design_args(sd)
-    sd.add_argument("--variant", choices=["ring", "cup"], default="ring", help="flexspline variant (cup: not yet)")
+    sd.add_argument("--variant", choices=["ring", "cup"], default="ring", help="flexspline: ring (default) or cup")
+    sd.add_argument(
+        "--bolt-holes",
+        default=None,
+        metavar="N,D,PCD",
+        help="bolt holes through the CS: count, diameter, pitch circle (mm)",
+    )
     sd.add_argument(
         "--formats", default="step,stl,dxf", help="comma list of step, stl, dxf, svg (default step,stl,dxf)"
     )

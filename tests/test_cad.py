@@ -145,6 +145,10 @@ def test_step_reimports_with_the_same_volume(parts, exported):
         assert back.Volume() == pytest.approx(solid.Volume(), rel=1e-6), name
     assy = cq.importers.importStep(str(out / "assembly.step"))
     assert len(assy.solids().vals()) == 3
+    text = (out / "assembly.step").read_text(errors="ignore")
+    for name in ("circular_spline", "flexspline", "wave_generator"):
+        assert name in text  # part names travel with the assembly
+    assert "COLOUR_RGB" in text
 
 
 def test_stl_is_watertight_with_the_volume_within_a_tenth_of_a_percent(parts, exported):
@@ -263,5 +267,60 @@ def test_cli_design_bad_formats_and_variant(tmp_path, capsys):
 
     assert main(["design", "--preset", "paper-initial", "--formats", "iges", "--out", str(tmp_path)]) == 2
     assert "iges" in capsys.readouterr().err
-    assert main(["design", "--preset", "paper-initial", "--variant", "cup", "--out", str(tmp_path)]) == 2
-    assert "cup" in capsys.readouterr().err
+    assert main(["design", "--preset", "paper-initial", "--bolt-holes", "12,2.5", "--out", str(tmp_path)]) == 2
+    assert "COUNT,DIAMETER,PCD" in capsys.readouterr().err
+
+
+def test_cup_variant_and_bolt_holes():
+    from swgcad.cad.parts import CUP_DEFAULTS, build, fs_outline, outline_area
+    from swgcad.params import ParameterError, preset
+
+    d = preset("paper-optimized")
+    p = build(d, variant="cup", bolt_holes=(12, 2.5, 61.5))
+    assert p.fs.isValid() and p.cs.isValid() and len(p.fs.Solids()) == 1
+    r = p.report
+    b, t = d.gear.face_width_mm, d.gear.rim_mm
+    bore = r["fs_bore_diameter_mm"] / 2
+    L, w, td = r["cup_length_mm"], r["cup_wall_mm"], r["cup_diaphragm_mm"]
+    rb, rbb, hb = r["cup_boss_diameter_mm"] / 2, r["cup_boss_bore_mm"] / 2, r["cup_boss_height_mm"]
+    assert L == pytest.approx(CUP_DEFAULTS["length_factor"] * 2 * bore) and w == pytest.approx(0.8 * t)
+    # volume: toothed rim (exact arcs) + revolved body (Pappus) − their overlap inside the rim
+    ring = (outline_area(fs_outline(d)) - math.pi * bore**2) * b
+    prof = [
+        (rbb, 0.0),
+        (bore + w, 0.0),
+        (bore + w, L - 0.5 * b),
+        (bore, L - 0.5 * b),
+        (bore, td),
+        (rb, td),
+        (rb, hb),
+        (rbb, hb),
+    ]
+    s = sum((r0 * z1 - r1 * z0) * (r0 + r1) for (r0, z0), (r1, z1) in zip(prof, prof[1:] + prof[:1])) / 6
+    body = 2 * math.pi * abs(s)
+    overlap = math.pi * ((bore + w) ** 2 - bore**2) * 0.5 * b
+    assert p.fs.Volume() == pytest.approx(ring + body - overlap, rel=1e-6)
+    bb = p.fs.BoundingBox()
+    assert bb.zlen == pytest.approx(L, abs=1e-6)
+    # twelve bolt holes through the CS: its volume drops by 12 cylinders
+    plain = build(d)
+    from swgcad.cad.parts import prism_volume
+
+    drop = prism_volume(plain.cs, b) - prism_volume(p.cs, b)
+    assert drop == pytest.approx(12 * math.pi * 1.25**2 * b, rel=1e-6)
+    with pytest.raises(ParameterError, match="bolt_holes"):
+        build(d, bolt_holes=(12, 2.5, 58.0))  # would cut the teeth
+    with pytest.raises(ParameterError, match="cup"):
+        build(d, variant="cup", cup={"wall_factor": 2.0})
+
+
+def test_dxf_polyline_option(parts, tmp_path):
+    import ezdxf
+
+    from swgcad.cad.export import write_dxf
+
+    write_dxf(parts, tmp_path / "p.dxf", cs_as="polyline")
+    msp = ezdxf.readfile(str(tmp_path / "p.dxf")).modelspace()
+    cs = [e for e in msp if e.dxf.layer == "CS"]
+    assert not any(e.dxftype() == "SPLINE" for e in cs)
+    assert sum(1 for e in cs if e.dxftype() == "LWPOLYLINE") == 2 * parts.design.gear.z_circ

@@ -252,8 +252,19 @@ def export_all(parts: Parts, out: str | Path, formats: tuple[str, ...] = ("step"
         keys = {"flexspline": "flexspline", "circular_spline": "circular spline", "wave_generator": "wave generator"}
         written["stl"] = {}
         for n in named:
-            written["stl"][n] = write_prism_stl(parts.profiles[keys[n]], parts.design.gear.face_width_mm,
-                                                out / f"{n}.stl", chord_mm)  # fmt: skip
+            if n == "flexspline" and parts.report.get("fs_variant") == "cup":  # not a prism: the kernel meshes it
+                write_stl(parts.fs, out / f"{n}.stl", chord_mm)
+                import trimesh
+
+                m = trimesh.load(str(out / f"{n}.stl"))
+                written["stl"][n] = {"triangles": int(len(m.faces)), "volume_mm3": float(m.volume),
+                                     "watertight": bool(m.is_watertight)}  # fmt: skip
+                if not m.is_watertight:
+                    (out / f"{n}.stl").unlink()
+                    raise CadBuildError("STL of the cup flexspline is not watertight; try a coarser chord tolerance")
+            else:
+                written["stl"][n] = write_prism_stl(parts.profiles[keys[n]], parts.design.gear.face_width_mm,
+                                                    out / f"{n}.stl", chord_mm)  # fmt: skip
             written["files"].append(str(out / f"{n}.stl"))
         written["timings_s"]["stl"] = time.perf_counter() - t0
     if "dxf" in formats:
@@ -271,5 +282,12 @@ def export_all(parts: Parts, out: str | Path, formats: tuple[str, ...] = ("step"
 
     s, xy, _ = flex_tooth(parts.design).sample(400)
     write_csv(out / "fs_flank.csv", ["s_mm", "x_mm", "y_mm"], [s, xy[:, 0], xy[:, 1]], ["S1 frame"])
-    written["files"] += [str(out / "design.toml"), str(out / "design.json"), str(out / "fs_flank.csv")]
+    from ..conjugate import solve
+
+    cs = solve(parts.design)
+    write_csv(out / "cs_flank.csv", ["x_mm", "y_mm", "branch"], [cs.flank[:, 0], cs.flank[:, 1], cs.flank_branch],
+              ["S2 frame, right flank of tooth space 0 ordered by radius; branch 0 = corner trajectory",
+               f"B-spline fit max deviation {parts.cs_fit_max_dev_mm * 1e3:.4f} um"])  # fmt: skip
+    written["files"] += [str(out / "design.toml"), str(out / "design.json"), str(out / "fs_flank.csv"),
+                         str(out / "cs_flank.csv")]  # fmt: skip
     return written

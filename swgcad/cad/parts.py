@@ -116,6 +116,49 @@ def _extrude(outer_edges, inner_edges_list, height: float, what: str, keep: dict
     return _check(solid, what)
 
 
+CUP_DEFAULTS = {"length_factor": 0.8, "wall_factor": 0.8, "diaphragm_factor": 1.5, "boss_factor": 0.3,
+                "boss_bore_factor": 0.5, "boss_height_factor": 4.0}  # fmt: skip
+"""Cup flexspline proportions: length = 0.8·bore diameter; wall = 0.8·t; diaphragm = 1.5·wall;
+boss radius = 0.3·bore radius with a bore of half of it and a height of 4 diaphragms."""
+
+
+def _cup(design: Design, ring, bore: float, cup: dict[str, float]):
+    """Toothed ring on the open end of a thin wall, closed by a diaphragm with a boss."""
+    cq = _cq()
+    unknown = sorted(set(cup) - set(CUP_DEFAULTS))
+    if unknown:
+        raise ParameterError(f"cup.{unknown[0]}", cup[unknown[0]], "one of " + ", ".join(CUP_DEFAULTS))
+    c = {**CUP_DEFAULTS, **cup}
+    t = design.gear.rim_mm
+    b = design.gear.face_width_mm
+    L = c["length_factor"] * 2 * bore
+    wall = c["wall_factor"] * t
+    td = c["diaphragm_factor"] * wall
+    r_boss = c["boss_factor"] * bore
+    r_bb = c["boss_bore_factor"] * r_boss
+    h_boss = c["boss_height_factor"] * td
+    if not (0 < wall <= t and L > b + td and 0 < r_bb < r_boss < bore and h_boss < L - b):
+        raise ParameterError("cup", c, "a wall no thicker than the rim, a length above face width + diaphragm, "
+                             "and 0 < boss bore < boss < FS bore")  # fmt: skip
+    # (r, z) profile of wall + diaphragm + boss, the open end at z = L, revolved about Z
+    pts = [(r_bb, 0.0), (bore + wall, 0.0), (bore + wall, L - b + 0.5 * b), (bore, L - b + 0.5 * b), (bore, td),
+           (r_boss, td), (r_boss, h_boss), (r_bb, h_boss)]  # fmt: skip
+    try:
+        body = cq.Workplane("XZ").polyline(pts).close().revolve(360, (0, 0, 0), (0, 1, 0)).val()
+        rim = ring.translate(cq.Vector(0, 0, L - b))
+        solid = rim.fuse(body).clean()
+    except Exception as err:
+        raise CadBuildError(
+            f"cup flexspline: the kernel failed ({type(err).__name__}); try other cup proportions"
+        ) from err
+    if len(solid.Solids()) != 1:
+        raise CadBuildError("cup flexspline: rim and body did not fuse into one solid; try a thicker wall")
+    solid = solid.Solids()[0]
+    _check(solid, "cup flexspline")
+    return solid, {"cup_length_mm": L, "cup_wall_mm": wall, "cup_diaphragm_mm": td, "cup_boss_diameter_mm": 2 * r_boss,
+                   "cup_boss_bore_mm": 2 * r_bb, "cup_boss_height_mm": h_boss}  # fmt: skip
+
+
 def prism_volume(solid, height: float) -> float:
     """Volume (mm³) of an extruded part: end-face area × height, the area integrated to 1e-10.
 
@@ -240,12 +283,19 @@ def _ring_copies(edges, z: int):
 
 
 def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, outer_diameter_mm: float | None = None,
-          bearing_mm: float | None = None, shaft_diameter_mm: float | None = None) -> Parts:  # fmt: skip
-    """Build the flexspline ring, the circular spline and the wave-generator cam of ``design``.
+          bearing_mm: float | None = None, shaft_diameter_mm: float | None = None,
+          bolt_holes: tuple[int, float, float] | None = None, variant: str = "ring",
+          cup: dict[str, float] | None = None) -> Parts:  # fmt: skip
+    """Build the flexspline, the circular spline and the wave-generator cam of ``design``.
 
     Defaults: FS bore = the rim's inside (r_m − t/2); CS outer diameter = 2·(1.1·r2 + 3m);
     WG cam = the FS bore less a bearing section of 0.08·r_m, with a shaft bore of 0.3·r_m.
+    ``bolt_holes`` = (count, diameter mm, pitch-circle diameter mm) through the CS.
+    ``variant`` = ``ring`` or ``cup`` (toothed rim at the open end of a thin cylindrical wall,
+    diaphragm and boss; ``cup`` overrides any of :data:`CUP_DEFAULTS`' keys).
     """
+    if variant not in ("ring", "cup"):
+        raise ParameterError("variant", variant, "'ring' or 'cup'")
     from ..conjugate import solve
 
     t0 = time.perf_counter()
@@ -272,7 +322,30 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
         raise CadBuildError(f"circular spline: the flank B-spline deviates {dev * 1e3:.3f} µm (> 0.5 µm) from the "
                             "conjugate points; try more profile points (analysis.n_profile)")  # fmt: skip
     cs_edges = _ring_copies(pitch_edges, cs_res.z)
-    cs_solid = _extrude(_circle_edges(od / 2), [cs_edges], b, "circular spline", profiles)
+    holes = [cs_edges]
+    if bolt_holes is not None:
+        n_b, d_b, pcd = bolt_holes
+        if not (
+            isinstance(n_b, int)
+            and n_b >= 1
+            and d_b > 0
+            and pcd / 2 - d_b / 2 > cs_res.r_root + 0.3 * g.module_mm
+            and pcd / 2 + d_b / 2 < od / 2 - 0.3 * g.module_mm
+            and 2 * math.pi * pcd / 2 / n_b > 1.2 * d_b
+        ):
+            raise ParameterError("bolt_holes", bolt_holes, "(count >= 1, diameter, pitch-circle diameter) with the holes "
+                                 f"between the CS root (r = {cs_res.r_root:.3f}) and the outer diameter ({od:.3f}), not overlapping")  # fmt: skip
+        cq = _cq()
+        for i in range(n_b):
+            a = 2 * math.pi * (i + 0.5) / n_b
+            holes.append(
+                [
+                    cq.Edge.makeCircle(
+                        d_b / 2, cq.Vector(pcd / 2 * math.sin(a), pcd / 2 * math.cos(a), 0), cq.Vector(0, 0, 1)
+                    )
+                ]
+            )
+    cs_solid = _extrude(_circle_edges(od / 2), holes, b, "circular spline", profiles)
     t_cs = time.perf_counter() - t0 - t_fs
 
     from .deformed import cam_outline_points
@@ -289,10 +362,16 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
         raise CadBuildError(f"wave generator: the cam spline failed ({err}); try another bearing allowance") from err
     wg = _extrude([cam], [_circle_edges(shaft)], b, "wave generator", profiles)
 
+    report_cup = {}
+    if variant == "cup":
+        fs, report_cup = _cup(design, fs, bore, cup or {})
     fs_area = outline_area(fs_segs) - math.pi * bore**2
     report = {
         "fs_outline_area_mm2": fs_area,
-        "fs_volume_mm3": prism_volume(fs, b),
+        "fs_variant": variant,
+        "fs_volume_mm3": prism_volume(fs, b) if variant == "ring" else fs.Volume(),
+        **report_cup,
+        "cs_bolt_holes": list(bolt_holes) if bolt_holes else None,
         "fs_bore_diameter_mm": 2 * bore,
         "cs_outer_diameter_mm": od,
         "cs_fit_tolerance_mm": CS_FIT_TOL_MM,
