@@ -22,7 +22,8 @@ demo: $(STAMP)
 	$(VENV)/bin/swgcad conjugate --preset paper-optimized --out out/paper-optimized
 	$(VENV)/bin/swgcad analyze --preset paper-optimized --compare paper-initial --out out/paper-optimized
 	$(VENV)/bin/swgcad optimize --preset paper-initial --seed 0 --workers 2 --pareto --out out/paper-initial-opt
-	@echo "demo written to out/paper-optimized/ and out/paper-initial-opt/"
+	$(VENV)/bin/swgcad design --preset paper-optimized --formats step,stl,dxf,svg --out out/paper-optimized-cad
+	@echo "demo written to out/paper-optimized/, out/paper-initial-opt/ and out/paper-optimized-cad/"
 
 test: $(STAMP_TEST)
 	$(VENV)/bin/ruff check swgcad tests
