@@ -326,6 +326,49 @@ def cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- check
+def cmd_check(args: argparse.Namespace) -> int:
+    """Exit 0: no interference; 3: interference found; 2: bad input."""
+    import numpy as np
+
+    from ._io import write_text_atomic
+    from .check import check_design, worst_tooth_pose
+    from .cs import cs_curve
+    from .export import write_json
+    from .plots import plot_check, plot_worst, save_figure
+
+    design = _load(args)
+    out = _out_dir(args, design)
+    if not 8 <= args.angles <= 100_000:
+        print("swgcad: error: --angles must be in [8, 100000]", file=sys.stderr)
+        return 2
+    cs = cs_curve(design)
+    res = check_design(design, n_psi=args.angles, cs=cs)
+    st = {"design": design.name, "cs_definition": cs.settings.get("cs_definition"), "n_psi": args.angles}
+    save_figure(plot_check(res, st), out / "check", ("png", "svg"))
+    q, patch, k, psi_deg, overlap = worst_tooth_pose(design, res, cs)
+    save_figure(plot_worst(q, patch, k, psi_deg, st, overlap), out / "check_worst", ("png", "svg"))
+    w = res.worst()
+    verdict = "INTERFERENCE" if res.interferes else "no interference"
+    bad_angles = [float(np.degrees(p)) for p, t in zip(res.psi, res.teeth) if t] if res.interferes else []
+    md = [f"# swgcad interference check: {design.name}", "", f"**Verdict: {verdict}**", "",
+          f"- WG angles checked: {args.angles} over a revolution; tooth positions intersected: {res.n_checked}",
+          f"- worst angle: ψ = {w['psi_deg']:.3f}°, overlap {w['overlap_area_mm2'] * 1e6:.3f} µm² "
+          f"({w['overlap_volume_mm3']:.3e} mm³), teeth {w['teeth']}",
+          f"- minimum clearance over the revolution: {float(res.min_clearance_mm.min()) * 1e3:.4f} µm",
+          f"- angles with interference: {len(bad_angles)}", "",
+          "![overlap and clearance](check.png)", "", "![worst tooth](check_worst.png)", "", "Settings:", "", "```"]  # fmt: skip
+    md += [f"{k_} = {v}" for k_, v in res.settings.items()] + ["```", ""]
+    write_text_atomic(out / "check_report.md", "\n".join(md))
+    write_json(out / "check_report.json", {"verdict": verdict, "worst": w, "settings": res.settings,
+                                           "psi_deg": np.degrees(res.psi), "overlap_area_mm2": res.overlap_area_mm2,
+                                           "min_clearance_um": res.min_clearance_mm * 1e3, "teeth": res.teeth})  # fmt: skip
+    print(f"interference check of {design.name}: {verdict} -> {out / 'check_report.md'}")
+    print(f"  worst: psi {w['psi_deg']:.3f} deg, overlap {w['overlap_area_mm2'] * 1e6:.3f} um2, teeth {w['teeth'][:12]}"
+          f"{' ...' if len(w['teeth']) > 12 else ''}; min clearance {float(res.min_clearance_mm.min()) * 1e3:.4f} um")  # fmt: skip
+    return 3 if res.interferes else 0
+
+
 # --------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="swgcad", description="Strain wave gear design with double-circular-arc teeth.")
@@ -372,6 +415,12 @@ def build_parser() -> argparse.ArgumentParser:
     sd.add_argument("--wg-angle", type=float, default=0.0, help="WG angle of the assembly, deg (default 0)")
     sd.add_argument("--dxf-polyline", action="store_true", help="CS flanks in the DXF as fine polylines, not SPLINE")
     sd.set_defaults(func=cmd_design)
+    sk = sub.add_parser(
+        "check", help="interference check with manifold3d booleans over a WG revolution (exit 3 if found)"
+    )
+    _design_args(sk)
+    sk.add_argument("--angles", type=int, default=360, help="WG angles over a revolution (default 360)")
+    sk.set_defaults(func=cmd_check)
     return p
 
 

@@ -349,3 +349,58 @@ def plot_drawing(loops: dict[str, list], settings: dict[str, Any], detail_center
     _footer(fig, settings)
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
+
+
+def plot_check(result, settings: dict[str, Any]):
+    """Overlap area and minimum clearance against the WG angle."""
+    plt = _mpl()
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    psi = np.degrees(result.psi)
+    ax.plot(psi, result.overlap_area_mm2 * 1e6, "-", color="tab:red")
+    ax.set_ylabel("overlap area (µm²)")
+    ax.set_title("interference check: FS teeth ∩ CS (manifold3d booleans)")
+    ax.grid(alpha=0.3)
+    ax2.plot(psi, result.min_clearance_mm * 1e3, "-", color="tab:blue")
+    ax2.axhline(0, color="k", lw=0.6)
+    ax2.set_ylabel("minimum clearance (µm)")
+    ax2.set_xlabel("wave-generator angle ψ (deg)")
+    ax2.grid(alpha=0.3)
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def plot_worst(tooth_poly, patch, tooth: int, psi_deg: float, settings: dict[str, Any], overlap=()):
+    """The worst angle, zoomed on the worst tooth: the posed FS tooth over the CS patch."""
+    plt = _mpl()
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 5.5))
+    for a in (ax, ax2):
+        a.fill(patch[:, 0], patch[:, 1], color="0.8", label="circular spline")
+        a.fill(tooth_poly[:, 0], tooth_poly[:, 1], color="tab:blue", alpha=0.45, label=f"FS tooth {tooth}")
+        a.plot(tooth_poly[:, 0], tooth_poly[:, 1], color="tab:blue", lw=0.8)
+        a.set_aspect("equal")
+        a.grid(alpha=0.3)
+    for k, ov in enumerate(overlap):
+        for a in (ax, ax2):
+            a.fill(ov[:, 0], ov[:, 1], color="red", label="overlap" if (k == 0 and a is ax) else None)
+    c = tooth_poly.mean(axis=0)
+    ax.set_xlim(c[0] - 1.0, c[0] + 1.0)
+    ax.set_ylim(c[1] - 0.6, c[1] + 0.9)
+    if len(overlap):
+        # zoom on the deepest overlap piece (the largest), with a few µm around it
+        big = max(overlap, key=lambda p: np.ptp(p[:, 0]) * np.ptp(p[:, 1]))
+        lo, hi = big.min(axis=0), big.max(axis=0)
+        mid, half = 0.5 * (lo + hi), 0.6 * np.max(hi - lo) + 2e-3
+        ax2.set_xlim(mid[0] - half, mid[0] + half)
+        ax2.set_ylim(mid[1] - half, mid[1] + half)
+        ax2.set_title("zoom on the overlap")
+    else:
+        top = tooth_poly[np.argmax(tooth_poly[:, 1])]
+        ax2.set_xlim(top[0] - 0.25, top[0] + 0.35)
+        ax2.set_ylim(top[1] - 0.45, top[1] + 0.1)
+        ax2.set_title("zoom: no overlap")
+    ax.set_title(f"worst WG angle ψ = {psi_deg:.2f}°, tooth {tooth}")
+    ax.legend(fontsize=8, loc="lower right")
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig

@@ -116,3 +116,15 @@ def test_bench_stl_fs_cs_1um(benchmark, _parts, tmp_path):
 
     benchmark.pedantic(run, rounds=3, iterations=1)
     assert benchmark.stats.stats.median <= 5.0
+
+
+def test_bench_check_360_2d(benchmark):
+    """Issue 7: 360 WG angles of 2-D boolean checks for the paper case ≤ 3 s."""
+    from swgcad.check import check_design
+    from swgcad.cs import cs_curve
+
+    d = preset("paper-initial")
+    cs = cs_curve(d)
+    r = benchmark.pedantic(check_design, args=(d,), kwargs={"n_psi": 360, "cs": cs}, rounds=3, iterations=1)
+    assert not r.interferes
+    assert benchmark.stats.stats.median <= 3.0

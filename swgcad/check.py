@@ -1,0 +1,131 @@
+"""Interference check of the posed flexspline against the circular spline with manifold3d
+booleans at sampled wave-generator angles (issue 7: the 2-D design check).
+
+Every FS tooth follows the same path relative to the CS tooth space it engages (SPEC §2), so
+tooth k at WG angle ψ is the tooth posed by M21 at φ1_k(ψ) against the CS around tooth space 0.
+Only teeth whose tip reaches above the CS tip circle can touch it (the engagement window of
+:func:`swgcad.backlash.engagement_window`); the others are skipped, and a test checks that a
+skipped tooth never overlaps.  Overlap volumes are areas × face width (the parts are prisms).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .backlash import backlash, engagement_window, tooth_angles
+from .cs import CsCurve, cs_curve
+from .kinematics import kinematics
+from .params import Design
+from .profile import flex_tooth, sample_segment
+
+__all__ = ["CheckResult", "check_design", "tooth_polygon", "cs_patch"]
+
+_SCALE = 1000.0  # µm inside Clipper: its 8 decimals are then 1e-11 mm
+AREA_TOL_MM2 = 1e-7
+"""Overlap of one tooth below this area is discretisation (0.1 µm deep over 1.5 mm of flank):
+the polygons' chord errors are ≤ 0.05 µm and the envelope is exact to ±0.02 µm."""
+
+
+def tooth_polygon(design: Design, n_flank: int = 200) -> NDArray[np.float64]:
+    """One FS tooth as a closed polygon in S1: the outline (flanks sampled with chord error
+    below 0.05 µm at the default) closed across the rim at the neutral line, (M, 2) mm."""
+    t = flex_tooth(design)
+    pts = [sample_segment(s, n_flank if s.label in ("convex", "line", "concave") else 24) for s in t.outline()]
+    poly = np.concatenate(pts + [np.asarray([t.outline()[-1].end])])
+    return np.vstack([poly, [[poly[-1, 0], 0.0], [poly[0, 0], 0.0]]])
+
+
+def cs_patch(cs: CsCurve, pitches: int = 1, r_out: float | None = None) -> NDArray[np.float64]:
+    """CS material around tooth space 0, ``pitches`` pitches either side, as a closed polygon:
+    the outline from the left end to the right end, closed outside at ``r_out``, (M, 2) mm."""
+    one = cs.outline()[:-1]
+    pitch = 2 * math.pi / cs.z
+    rings = []
+    for j in range(-pitches, pitches + 1):
+        c, s = math.cos(j * pitch), math.sin(j * pitch)
+        rings.append(np.stack([one[:, 0] * c + one[:, 1] * s, -one[:, 0] * s + one[:, 1] * c], axis=1))
+    inner = np.concatenate(rings)
+    R = cs.r_root + 0.5 if r_out is None else r_out
+    a0 = math.atan2(inner[0, 0], inner[0, 1])
+    a1 = math.atan2(inner[-1, 0], inner[-1, 1])
+    arc = np.linspace(a1, a0, 64)
+    return np.vstack([inner, np.stack([R * np.sin(arc), R * np.cos(arc)], axis=1)])
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """Per WG angle: overlap area (mm²) and volume (mm³), teeth involved, min clearance (mm)."""
+
+    psi: NDArray[np.float64]
+    overlap_area_mm2: NDArray[np.float64]
+    overlap_volume_mm3: NDArray[np.float64]
+    teeth: list[list[int]]
+    min_clearance_mm: NDArray[np.float64]
+    n_checked: int
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def interferes(self) -> bool:
+        return any(self.teeth)
+
+    def worst(self) -> dict[str, Any]:
+        i = int(np.argmax(self.overlap_area_mm2))
+        return {"psi_deg": math.degrees(self.psi[i]), "overlap_area_mm2": float(self.overlap_area_mm2[i]),
+                "overlap_volume_mm3": float(self.overlap_volume_mm3[i]), "teeth": self.teeth[i],
+                "min_clearance_um": float(self.min_clearance_mm[i] * 1e3)}  # fmt: skip
+
+
+def check_design(design: Design, *, n_psi: int = 360, cs: CsCurve | None = None, n_flank: int = 200,
+                 window_only: bool = True) -> CheckResult:  # fmt: skip
+    """2-D booleans of every engaged tooth against the CS at ``n_psi`` WG angles over a revolution."""
+    import manifold3d as mf
+
+    cs = cs_curve(design) if cs is None else cs
+    kin, tooth = kinematics(design), flex_tooth(design)
+    lo, hi = engagement_window(kin, tooth, cs.r_tip)
+    patch = mf.CrossSection([cs_patch(cs) * _SCALE], mf.FillRule.Positive)
+    poly = tooth_polygon(design, n_flank)
+    psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
+    phi = tooth_angles(kin.z1, kin.z2, psi)
+    phi_lo, phi_hi = (float(v) for v in kin.phi(np.array([lo, hi])))
+    inside = (phi >= phi_lo) & (phi <= phi_hi) if window_only else np.ones_like(phi, bool)
+    # every distinct tooth position is posed and intersected once, then read per angle
+    uniq, inv = np.unique(np.round(phi[inside], 12), return_inverse=True)
+    phi1 = kin.phi1_of_phi(uniq)
+    P = kin.transform(phi1[:, None], poly[None])  # (U, M, 2)
+    area = np.empty(len(uniq))
+    for i, q in enumerate(P):
+        area[i] = (mf.CrossSection([q * _SCALE], mf.FillRule.Positive) ^ patch).area() / _SCALE**2
+    per = np.zeros(phi.shape)
+    per[inside] = area[inv]
+    b = design.gear.face_width_mm
+    teeth = [list(map(int, np.nonzero(per[w] > AREA_TOL_MM2)[0])) for w in range(n_psi)]
+    bl = backlash(design, cs=cs, n_psi=n_psi)
+    settings = {**cs.settings, "n_psi": n_psi, "n_flank": n_flank, "area_tol_mm2": AREA_TOL_MM2,
+                "engagement_window_deg": [math.degrees(lo), math.degrees(hi)], "method": "manifold3d CrossSection"}  # fmt: skip
+    tot = np.where(per > AREA_TOL_MM2, per, 0.0).sum(axis=1)
+    return CheckResult(psi, tot, tot * b, teeth, bl.J, int(len(uniq)), settings)
+
+
+def worst_tooth_pose(design: Design, result: CheckResult, cs: CsCurve | None = None):
+    """(tooth polygon posed at the worst angle and tooth, the local CS patch) for a picture."""
+    cs = cs_curve(design) if cs is None else cs
+    kin = kinematics(design)
+    w = result.worst()
+    i = int(np.argmax(result.overlap_area_mm2))
+    phi = tooth_angles(kin.z1, kin.z2, result.psi[i : i + 1])[0]
+    k = w["teeth"][0] if w["teeth"] else int(np.argmin(np.abs(phi)))
+    q = kin.transform(kin.phi1_of_phi(np.array(phi[k])), tooth_polygon(design))
+    import manifold3d as mf
+
+    patch = cs_patch(cs)
+    inter = mf.CrossSection([q * _SCALE], mf.FillRule.Positive) ^ mf.CrossSection(
+        [patch * _SCALE], mf.FillRule.Positive
+    )
+    overlap = [np.asarray(p) / _SCALE for p in inter.to_polygons()]
+    return q, patch, k, math.degrees(result.psi[i]), overlap

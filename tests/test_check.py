@@ -1,0 +1,62 @@
+import numpy as np
+import pytest
+
+from swgcad.backlash import backlash
+from swgcad.check import AREA_TOL_MM2, check_design
+from swgcad.cli import main
+from swgcad.kinematics import kinematics
+from swgcad.params import preset
+
+
+def _dca(name="paper-initial"):
+    d = preset(name)
+    return d.with_(**{"analysis.cs": "dca", "analysis.cs_tooth": d.tooth})
+
+
+@pytest.mark.parametrize("name", ["paper-initial", "paper-optimized"])
+def test_paper_presets_do_not_interfere(name):
+    r = check_design(preset(name), n_psi=90)
+    assert not r.interferes
+    assert r.overlap_area_mm2.max() <= AREA_TOL_MM2
+
+
+def test_interfering_design_is_caught_at_the_teeth_the_analysis_names():
+    d = _dca()
+    r = check_design(d, n_psi=36)
+    assert r.interferes and r.overlap_volume_mm3.max() > 0.01
+    b = backlash(d, n_psi=36)
+    kin = kinematics(d)
+    for w in (0, 7, 20):
+        rows = b.per_tooth(kin, float(r.psi[w]))
+        worst = {row["tooth"]: min(row["j_right_um"], row["j_left_um"]) for row in rows}
+        flagged = set(r.teeth[w])
+        deep = {k for k, j in worst.items() if j < -0.5}  # analysis: more than 0.5 µm into the CS
+        clear = {k for k, j in worst.items() if j > 0.1}
+        assert deep <= flagged, deep - flagged
+        assert not (clear & flagged), clear & flagged
+        assert r.min_clearance_mm[w] * 1e3 == pytest.approx(min(worst.values()), abs=0.02)
+
+
+def test_skipping_teeth_outside_the_engagement_window_loses_nothing():
+    """The bound: a tooth whose tip stays below the CS tip circle never overlaps the CS."""
+    for d in (_dca(), preset("paper-initial").with_(**{"wave_generator.deflection": 1.2})):
+        full = check_design(d, n_psi=12, window_only=False)
+        fast = check_design(d, n_psi=12)
+        assert fast.teeth == full.teeth
+        np.testing.assert_allclose(fast.overlap_area_mm2, full.overlap_area_mm2, atol=1e-15)
+        assert full.n_checked > fast.n_checked
+
+
+def test_cli_check_exit_codes(tmp_path, capsys):
+    assert main(["check", "--preset", "paper-initial", "--angles", "36", "--out", str(tmp_path / "a")]) == 0
+    assert "no interference" in capsys.readouterr().out
+    p = tmp_path / "dca.toml"
+    p.write_text('name = "dca"\n[analysis]\ncs = "dca"\n')
+    assert main(["check", "--params", str(p), "--angles", "36", "--out", str(tmp_path / "b")]) == 3
+    assert "INTERFERENCE" in capsys.readouterr().out
+    for f in ("check_report.md", "check_report.json", "check.png", "check_worst.png"):
+        assert (tmp_path / "b" / f).stat().st_size > 300
+    assert main(["check", "--preset", "paper-initial", "--angles", "2", "--out", str(tmp_path / "c")]) == 2
+    assert main(["check", "--params", str(tmp_path / "missing.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "readable" in err
