@@ -23,7 +23,7 @@ from .kinematics import kinematics
 from .params import Design
 from .profile import flex_tooth, sample_segment
 
-__all__ = ["CheckResult", "check_design", "tooth_polygon", "cs_patch"]
+__all__ = ["CheckResult", "check_design", "check_design_3d", "check_coning", "tooth_polygon", "cs_patch", "simplify"]
 
 _SCALE = 1000.0  # µm inside Clipper: its 8 decimals are then 1e-11 mm
 AREA_TOL_MM2 = 1e-7
@@ -40,7 +40,30 @@ def tooth_polygon(design: Design, n_flank: int = 200) -> NDArray[np.float64]:
     return np.vstack([poly, [[poly[-1, 0], 0.0], [poly[0, 0], 0.0]]])
 
 
-def cs_patch(cs: CsCurve, pitches: int = 1, r_out: float | None = None) -> NDArray[np.float64]:
+def simplify(poly: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
+    """Douglas–Peucker: the fewest vertices of an open polyline within ``tol`` (mm) of it."""
+    keep = np.zeros(len(poly), bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(poly) - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b <= a + 1:
+            continue
+        seg = poly[b] - poly[a]
+        L = np.hypot(*seg)
+        rel = poly[a + 1 : b] - poly[a]
+        d = np.abs(rel[:, 0] * seg[1] - rel[:, 1] * seg[0]) / L if L > 0 else np.hypot(rel[:, 0], rel[:, 1])
+        i = int(np.argmax(d))
+        if d[i] > tol:
+            m = a + 1 + i
+            keep[m] = True
+            stack += [(a, m), (m, b)]
+    return poly[keep]
+
+
+def cs_patch(
+    cs: CsCurve, pitches: int = 1, r_out: float | None = None, tol: float | None = None
+) -> NDArray[np.float64]:
     """CS material around tooth space 0, ``pitches`` pitches either side, as a closed polygon:
     the outline from the left end to the right end, closed outside at ``r_out``, (M, 2) mm."""
     one = cs.outline()[:-1]
@@ -50,6 +73,8 @@ def cs_patch(cs: CsCurve, pitches: int = 1, r_out: float | None = None) -> NDArr
         c, s = math.cos(j * pitch), math.sin(j * pitch)
         rings.append(np.stack([one[:, 0] * c + one[:, 1] * s, -one[:, 0] * s + one[:, 1] * c], axis=1))
     inner = np.concatenate(rings)
+    if tol is not None:
+        inner = simplify(inner, tol)
     R = cs.r_root + 0.5 if r_out is None else r_out
     a0 = math.atan2(inner[0, 0], inner[0, 1])
     a1 = math.atan2(inner[-1, 0], inner[-1, 1])
@@ -129,3 +154,56 @@ def worst_tooth_pose(design: Design, result: CheckResult, cs: CsCurve | None = N
     )
     overlap = [np.asarray(p) / _SCALE for p in inter.to_polygons()]
     return q, patch, k, math.degrees(result.psi[i]), overlap
+
+
+AREA_TOL_3D_MM2 = 3e-5
+"""Per-tooth overlap (area equivalent) below this is the 3-D check's discretisation: the CS patch
+simplified to 0.02 µm, i.e. 0.02 µm deep over 1.5 mm of flank."""
+
+
+def check_design_3d(design: Design, *, n_psi: int = 36, cs: CsCurve | None = None, n_flank: int = 60) -> CheckResult:
+    """3-D booleans (manifold3d ``Manifold``) of every engaged tooth, extruded over the face
+    width, against the extruded CS: overlap volume per WG angle.  The parts are prisms, so this
+    must agree with the 2-D check × face width; it is the check that carries over to non-prismatic
+    parts."""
+    import manifold3d as mf
+
+    cs = cs_curve(design) if cs is None else cs
+    kin, tooth = kinematics(design), flex_tooth(design)
+    lo, hi = engagement_window(kin, tooth, cs.r_tip)
+    b = design.gear.face_width_mm * _SCALE
+    # 3-D booleans cost with the vertex count: the CS patch is simplified to 0.02 µm and the
+    # tooth sampled more coarsely (60 per flank segment, chord error below 0.5 µm)
+    patch = mf.CrossSection([cs_patch(cs, tol=2e-5) * _SCALE], mf.FillRule.Positive).extrude(b)
+    poly = tooth_polygon(design, n_flank)
+    psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
+    phi = tooth_angles(kin.z1, kin.z2, psi)
+    phi_lo, phi_hi = (float(v) for v in kin.phi(np.array([lo, hi])))
+    vol = np.zeros(phi.shape)
+    teeth = []
+    for w in range(n_psi):
+        ks = np.nonzero((phi[w] >= phi_lo) & (phi[w] <= phi_hi))[0]
+        P = kin.transform(kin.phi1_of_phi(phi[w, ks])[:, None], poly[None])
+        for k, q in zip(ks, P):
+            m = mf.CrossSection([q * _SCALE], mf.FillRule.Positive).extrude(b) ^ patch
+            vol[w, k] = m.volume() / _SCALE**3
+        teeth.append(list(map(int, np.nonzero(vol[w] > AREA_TOL_3D_MM2 * design.gear.face_width_mm)[0])))
+    tot = np.where(vol > AREA_TOL_3D_MM2 * design.gear.face_width_mm, vol, 0.0).sum(axis=1)
+    bl = backlash(design, cs=cs, n_psi=n_psi)
+    settings = {**cs.settings, "n_psi": n_psi, "n_flank": n_flank, "method": "manifold3d Manifold (3-D)",
+                "area_tol_mm2": AREA_TOL_3D_MM2}  # fmt: skip
+    return CheckResult(
+        psi, tot / design.gear.face_width_mm, tot, teeth, bl.J, int(sum(len(t) for t in teeth)), settings
+    )
+
+
+def check_coning(design: Design, *, slices: tuple[float, ...], n_psi: int = 360) -> dict[float, CheckResult]:
+    """Axial slices of a cup flexspline: the deflection at a slice is the design deflection times
+    its factor (a cup cones: the deflection grows linearly towards the open end), each checked in
+    2-D against the one circular spline designed for the nominal deflection."""
+    cs = cs_curve(design)
+    out = {}
+    for f in slices:
+        d = design.with_(**{"wave_generator.deflection": design.wave_generator.deflection * f})
+        out[f] = check_design(d, n_psi=n_psi, cs=cs)
+    return out

@@ -128,3 +128,15 @@ def test_bench_check_360_2d(benchmark):
     r = benchmark.pedantic(check_design, args=(d,), kwargs={"n_psi": 360, "cs": cs}, rounds=3, iterations=1)
     assert not r.interferes
     assert benchmark.stats.stats.median <= 3.0
+
+
+def test_bench_check_36_3d(benchmark):
+    """Issue 7: 36 WG angles of 3-D boolean checks for the paper case ≤ 30 s."""
+    from swgcad.check import check_design_3d
+    from swgcad.cs import cs_curve
+
+    d = preset("paper-initial")
+    cs = cs_curve(d)
+    r = benchmark.pedantic(check_design_3d, args=(d,), kwargs={"n_psi": 36, "cs": cs}, rounds=1, iterations=1)
+    assert not r.interferes
+    assert benchmark.stats.stats.median <= 30.0

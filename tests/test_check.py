@@ -60,3 +60,32 @@ def test_cli_check_exit_codes(tmp_path, capsys):
     assert main(["check", "--params", str(tmp_path / "missing.toml")]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and "readable" in err
+
+
+def test_3d_booleans_agree_with_the_2d_check():
+    from swgcad.check import check_design_3d
+
+    for d, interferes in ((preset("paper-initial"), False), (_dca(), True)):
+        r3 = check_design_3d(d, n_psi=4)
+        r2 = check_design(d, n_psi=4)
+        assert r3.interferes is interferes and r2.interferes is interferes
+        if interferes:
+            # every tooth the 3-D check flags is flagged in 2-D, and every 2-D overlap above the
+            # 3-D tolerance is found in 3-D (the two tolerances differ: 2-D samples finer)
+
+            for w in range(4):
+                assert set(r3.teeth[w]) <= set(r2.teeth[w])
+            # 1.4 % apart here: the 3-D tooth is sampled at 60 points per flank segment, the 2-D at 200
+            np.testing.assert_allclose(r3.overlap_volume_mm3, r2.overlap_volume_mm3, rtol=0.03)
+
+
+def test_coning_slices_of_a_cup():
+    """A cup's deflection changes along the face width; the envelope CS is exact only at the
+    deflection it was made for, so slices 3 % either side of it run into it (measured), the
+    nominal slice is clear."""
+    from swgcad.check import check_coning
+
+    res = check_coning(preset("paper-initial"), slices=(0.97, 1.0, 1.03), n_psi=36)
+    assert not res[1.0].interferes
+    assert res[1.03].interferes and res[0.97].interferes
+    assert res[1.03].min_clearance_mm.min() < -1e-4 and res[0.97].min_clearance_mm.min() < -1e-4
