@@ -70,8 +70,7 @@ def test_3d_booleans_agree_with_the_2d_check():
         r2 = check_design(d, n_psi=4)
         assert r3.interferes is interferes and r2.interferes is interferes
         if interferes:
-            # every tooth the 3-D check flags is flagged in 2-D, and every 2-D overlap above the
-            # 3-D tolerance is found in 3-D (the two tolerances differ: 2-D samples finer)
+            # every tooth the 3-D check flags is flagged in 2-D (whose tolerance is finer)
 
             for w in range(4):
                 assert set(r3.teeth[w]) <= set(r2.teeth[w])
