@@ -342,12 +342,22 @@ def cmd_check(args: argparse.Namespace) -> int:
     if not 8 <= args.angles <= 100_000:
         print("swgcad: error: --angles must be in [8, 100000]", file=sys.stderr)
         return 2
+    if args.meshes and len(args.meshes) != 2:
+        print("swgcad: error: give two meshes, FS.stl CS.stl (or none to check the design itself)", file=sys.stderr)
+        return 2
     cs = cs_curve(design)
-    res = check_design(design, n_psi=args.angles, cs=cs)
-    st = {"design": design.name, "cs_definition": cs.settings.get("cs_definition"), "n_psi": args.angles}
-    save_figure(plot_check(res, st), out / "check", ("png", "svg"))
-    q, patch, k, psi_deg, overlap = worst_tooth_pose(design, res, cs)
-    save_figure(plot_worst(q, patch, k, psi_deg, st, overlap), out / "check_worst", ("png", "svg"))
+    if args.meshes:
+        from .check import check_files
+
+        res = check_files(args.meshes[0], args.meshes[1], design, n_psi=args.angles, chord_mm=args.chord_um * 1e-3)
+        st = {"design": design.name, "fs_stl": args.meshes[0], "cs_stl": args.meshes[1], "n_psi": args.angles}
+        save_figure(plot_check(res, st), out / "check", ("png", "svg"))
+    else:
+        res = check_design(design, n_psi=args.angles, cs=cs)
+        st = {"design": design.name, "cs_definition": cs.settings.get("cs_definition"), "n_psi": args.angles}
+        save_figure(plot_check(res, st), out / "check", ("png", "svg"))
+        q, patch, k, psi_deg, overlap = worst_tooth_pose(design, res, cs)
+        save_figure(plot_worst(q, patch, k, psi_deg, st, overlap), out / "check_worst", ("png", "svg"))
     w = res.worst()
     verdict = "INTERFERENCE" if res.interferes else "no interference"
     bad_angles = [float(np.degrees(p)) for p, t in zip(res.psi, res.teeth) if t] if res.interferes else []
@@ -357,7 +367,8 @@ def cmd_check(args: argparse.Namespace) -> int:
           f"({w['overlap_volume_mm3']:.3e} mm³), teeth {w['teeth']}",
           f"- minimum clearance over the revolution: {float(res.min_clearance_mm.min()) * 1e3:.4f} µm",
           f"- angles with interference: {len(bad_angles)}", "",
-          "![overlap and clearance](check.png)", "", "![worst tooth](check_worst.png)", "", "Settings:", "", "```"]  # fmt: skip
+          "![overlap and clearance](check.png)", "", "" if args.meshes else "![worst tooth](check_worst.png)", "",
+          "Settings:", "", "```"]  # fmt: skip
     md += [f"{k_} = {v}" for k_, v in res.settings.items()] + ["```", ""]
     write_text_atomic(out / "check_report.md", "\n".join(md))
     write_json(out / "check_report.json", {"verdict": verdict, "worst": w, "settings": res.settings,
@@ -418,8 +429,12 @@ def build_parser() -> argparse.ArgumentParser:
     sk = sub.add_parser(
         "check", help="interference check with manifold3d booleans over a WG revolution (exit 3 if found)"
     )
+    sk.add_argument(
+        "meshes", nargs="*", metavar="MESH", help="FS.stl CS.stl: check exported meshes instead of the design"
+    )
     _design_args(sk)
     sk.add_argument("--angles", type=int, default=360, help="WG angles over a revolution (default 360)")
+    sk.add_argument("--chord-um", type=float, default=1.0, help="chord tolerance of the meshes, µm (default 1)")
     sk.set_defaults(func=cmd_check)
     return p
 

@@ -88,3 +88,69 @@ def test_coning_slices_of_a_cup():
     assert not res[1.0].interferes
     assert res[1.03].interferes and res[0.97].interferes
     assert res[1.03].min_clearance_mm.min() < -1e-4 and res[0.97].min_clearance_mm.min() < -1e-4
+
+
+@pytest.fixture(scope="module")
+def stls(tmp_path_factory):
+    from swgcad.cad.export import write_prism_stl
+    from swgcad.cad.parts import build
+
+    d = preset("paper-optimized")
+    p = build(d)
+    out = tmp_path_factory.mktemp("stl")
+    b = d.gear.face_width_mm
+    write_prism_stl(p.profiles["flexspline"], b, out / "fs.stl", 1e-3)
+    write_prism_stl(p.profiles["circular spline"], b, out / "cs.stl", 1e-3)
+    return d, out
+
+
+@pytest.mark.cad
+def test_exported_files_pass_and_an_interfering_pose_is_caught(stls):
+    from swgcad.check import check_files
+    from swgcad.cs import cs_curve
+
+    d, out = stls
+    ok = check_files(out / "fs.stl", out / "cs.stl", d, n_psi=8)
+    assert not ok.interferes
+    # the same meshes under 3 % more deflection than the CS was made for (a coning cup's open end)
+    dd = d.with_(**{"wave_generator.deflection": d.wave_generator.deflection * 1.03})
+    bad = check_files(out / "fs.stl", out / "cs.stl", dd, n_psi=8)
+    ref = check_design(dd, n_psi=8, cs=cs_curve(d))
+    assert bad.interferes and ref.interferes
+    for w in range(8):
+        assert set(bad.teeth[w]) <= set(ref.teeth[w])  # the meshes can hide slivers thinner than their chord
+        assert len(bad.teeth[w]) >= len(ref.teeth[w]) // 2
+    np.testing.assert_allclose(bad.overlap_area_mm2, ref.overlap_area_mm2, rtol=0.05)
+
+
+@pytest.mark.cad
+def test_garbage_meshes_exit_2_never_a_false_all_clear(stls, tmp_path, capsys):
+    import trimesh
+
+    d, out = stls
+    fs, cs = out / "fs.stl", out / "cs.stl"
+    data = fs.read_bytes()
+    cases = {}
+    (tmp_path / "empty.stl").write_bytes(b"")
+    cases["empty.stl"] = "empty"
+    (tmp_path / "trunc.stl").write_bytes(data[: len(data) // 2])
+    cases["trunc.stl"] = "truncated"
+    m = trimesh.load(str(fs))
+    holes = trimesh.Trimesh(m.vertices, m.faces[10:], process=False)
+    holes.export(str(tmp_path / "holes.stl"))
+    cases["holes.stl"] = "holes"
+    big = trimesh.Trimesh(m.vertices * 1000.0, m.faces, process=False)
+    big.export(str(tmp_path / "um.stl"))
+    cases["um.stl"] = "units"
+    for name, word in cases.items():
+        rc = main(["check", str(tmp_path / name), str(cs), "--preset", "paper-optimized", "--angles", "8",
+                   "--out", str(tmp_path / "o")])  # fmt: skip
+        err = capsys.readouterr().err
+        assert rc == 2, name
+        assert word in err and "Traceback" not in err and err.count("\n") == 1, (name, err)
+    # a design with other tooth counts than the meshes
+    p = tmp_path / "z.toml"
+    p.write_text('name = "z"\n[gear]\nz_flex = 158\nz_circ = 160\n')
+    assert main(["check", str(fs), str(cs), "--params", str(p), "--angles", "8", "--out", str(tmp_path / "o")]) == 2
+    assert "tooth counts" in capsys.readouterr().err
+    assert main(["check", str(fs), "--preset", "paper-optimized"]) == 2
