@@ -137,6 +137,30 @@ def check_design(design: Design, *, n_psi: int = 360, cs: CsCurve | None = None,
     return CheckResult(psi, tot, tot * b, teeth, bl.J, int(len(uniq)), settings)
 
 
+def overlap_depth(tooth_poly: NDArray[np.float64], patch: NDArray[np.float64], tol_mm: float = 2e-6) -> float:
+    """How deep (mm) the tooth reaches into the CS, from booleans alone: the largest δ for which
+    the tooth still meets the CS shrunk by δ (Clipper offset), by bisection to ``tol_mm``.
+    0 if they do not overlap."""
+    import manifold3d as mf
+
+    t = mf.CrossSection([tooth_poly * _SCALE], mf.FillRule.Positive)
+    c = mf.CrossSection([patch * _SCALE], mf.FillRule.Positive)
+    if (t ^ c).area() <= 0:
+        return 0.0
+    lo, hi = 0.0, 0.05
+    while (t ^ c.offset(-hi * _SCALE, mf.JoinType.Round)).area() > 0:
+        hi *= 2
+        if hi > 5:
+            return hi
+    while hi - lo > tol_mm:
+        mid = 0.5 * (lo + hi)
+        if (t ^ c.offset(-mid * _SCALE, mf.JoinType.Round)).area() > 0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
 def worst_tooth_pose(design: Design, result: CheckResult, cs: CsCurve | None = None):
     """(tooth polygon posed at the worst angle and tooth, the local CS patch) for a picture."""
     cs = cs_curve(design) if cs is None else cs

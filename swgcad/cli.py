@@ -358,6 +358,9 @@ def cmd_check(args: argparse.Namespace) -> int:
         save_figure(plot_check(res, st), out / "check", ("png", "svg"))
         q, patch, k, psi_deg, overlap = worst_tooth_pose(design, res, cs)
         save_figure(plot_worst(q, patch, k, psi_deg, st, overlap), out / "check_worst", ("png", "svg"))
+        from .check import overlap_depth
+
+        res.settings["worst_tooth_boolean_depth_um"] = overlap_depth(q, patch) * 1e3
     w = res.worst()
     verdict = "INTERFERENCE" if res.interferes else "no interference"
     bad_angles = [float(np.degrees(p)) for p, t in zip(res.psi, res.teeth) if t] if res.interferes else []

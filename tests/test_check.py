@@ -154,3 +154,20 @@ def test_garbage_meshes_exit_2_never_a_false_all_clear(stls, tmp_path, capsys):
     assert main(["check", str(fs), str(cs), "--params", str(p), "--angles", "8", "--out", str(tmp_path / "o")]) == 2
     assert "tooth counts" in capsys.readouterr().err
     assert main(["check", str(fs), "--preset", "paper-optimized"]) == 2
+
+
+def test_boolean_depth_agrees_with_the_analysis_clearance():
+    """Where the analysis says the clearance is c < 0, the booleans alone (Clipper offsets of the
+    CS until the tooth no longer meets it) find a depth −c, within the 0.1 µm bound."""
+    from swgcad.check import cs_patch, overlap_depth, tooth_polygon
+    from swgcad.cs import cs_curve
+
+    d = _dca()
+    cs = cs_curve(d)
+    k = kinematics(d)
+    b = backlash(d, cs=cs)
+    poly, patch = tooth_polygon(d), cs_patch(cs)
+    for i in (int(np.argmin(b.j_right)), 150, 250, 400, 600):
+        c = min(b.j_right[i], b.j_left[i])
+        depth = overlap_depth(k.transform(np.array(b.phi1[i]), poly), patch)
+        assert depth == pytest.approx(max(-c, 0.0), abs=1e-4), (i, c, depth)
