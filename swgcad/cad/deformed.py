@@ -50,7 +50,9 @@ def deformed_fs(design: Design, psi: float):
     A = psi + lobe * math.pi + (z1 / z2) * phi_f
     gamma = phi1 - (z1 / z2) * phi_f
     order = np.argsort(-np.mod(A + gamma, 2 * math.pi))  # counter-clockwise around the ring
-    segs = tooth.outline()
+    # each tooth without its two root half-arcs: neighbouring teeth are joined root corner to
+    # root corner by a straight root land (near the minor axis the posed root arcs would overlap)
+    segs = tooth.outline()[1:-1]
     edges = []
     prev_end = first_start = None
     for i in order:
@@ -62,7 +64,7 @@ def deformed_fs(design: Design, psi: float):
             return V(x * cr + y * sr, -x * sr + y * cr, 0)
 
         start = P(segs[0].start)
-        if prev_end is not None and (start - prev_end).Length > 1e-9:
+        if prev_end is not None:
             edges.append(cq.Edge.makeLine(prev_end, start))
         if first_start is None:
             first_start = start

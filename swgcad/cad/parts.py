@@ -206,13 +206,23 @@ class Parts:
 
         return {"fs": to_build123d(self.fs), "cs": to_build123d(self.cs), "wg": to_build123d(self.wg)}
 
-    def assembly(self, psi_deg: float = 0.0):
-        """CS, the flexspline deformed at WG angle ψ, and the WG turned to ψ, named and coloured."""
+    def deformed_fs(self, psi_deg: float = 0.0):
+        """The flexspline deformed at WG angle ψ (deg): teeth posed by the kinematics, the bore
+        following the neutral curve (a cadquery Solid, for pictures and checks)."""
         from .deformed import deformed_fs
 
+        return deformed_fs(self.design, math.radians(psi_deg))
+
+    def wg_at(self, psi_deg: float = 0.0):
+        """The wave-generator cam turned to WG angle ψ (deg)."""
         cq = _cq()
-        fsd = deformed_fs(self.design, math.radians(psi_deg))
-        wg = self.wg.rotate(cq.Vector(0, 0, 0), cq.Vector(0, 0, 1), -psi_deg)
+        return self.wg.rotate(cq.Vector(0, 0, 0), cq.Vector(0, 0, 1), -psi_deg)
+
+    def assembly(self, psi_deg: float = 0.0):
+        """CS, the flexspline deformed at WG angle ψ, and the WG turned to ψ, named and coloured."""
+        cq = _cq()
+        fsd = self.deformed_fs(psi_deg)
+        wg = self.wg_at(psi_deg)
         a = cq.Assembly(name=f"{self.design.name}")
         a.add(self.cs, name="circular_spline", color=cq.Color(0.55, 0.57, 0.60))
         a.add(fsd, name="flexspline", color=cq.Color(0.20, 0.45, 0.80))
