@@ -404,3 +404,48 @@ def plot_worst(tooth_poly, patch, tooth: int, psi_deg: float, settings: dict[str
     _footer(fig, settings)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
+
+
+def plot_render(meshes: dict[str, tuple[Any, Any, tuple[float, float, float]]], settings: dict[str, Any],
+                zoom: tuple[float, float, float] | None = None, title: str = ""):  # fmt: skip
+    """A shaded 3-D rendering of triangle meshes {name: (vertices (N, 3), faces (M, 3), rgb)}:
+    the whole assembly and, with ``zoom`` = (x, y, half-width), a close-up of the mesh there."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    plt = _mpl()
+    n = 2 if zoom else 1
+    fig = plt.figure(figsize=(7 * n, 6.5))
+    light = np.array([0.3, -0.5, 0.8])
+    light /= np.linalg.norm(light)
+    for k in range(n):
+        ax = fig.add_subplot(1, n, k + 1, projection="3d")
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for V, F, rgb in meshes.values():
+            V, F = np.asarray(V), np.asarray(F)
+            if k == 1:  # the top of the face width around the zoom point: teeth end faces and flanks
+                x0, y0, h = zoom
+                tri_all = V[F]
+                inside = np.all((np.abs(tri_all[:, :, 0] - x0) < h) & (np.abs(tri_all[:, :, 1] - y0) < h), axis=1)
+                F = F[inside & (tri_all[:, :, 2].max(axis=1) > V[:, 2].max() - 0.3 * h)]
+            if len(F) == 0:
+                continue
+            tri = V[F]
+            nrm = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+            nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
+            shade = 0.35 + 0.65 * np.abs(nrm @ light)
+            cols = np.clip(np.asarray(rgb)[None, :] * shade[:, None], 0, 1)
+            ax.add_collection3d(Poly3DCollection(tri, facecolors=cols, edgecolors="none", linewidths=0))
+            lo, hi = np.minimum(lo, tri.reshape(-1, 3).min(0)), np.maximum(hi, tri.reshape(-1, 3).max(0))
+        mid, span = 0.5 * (lo + hi), 0.5 * np.max(hi - lo)
+        if k == 1:
+            mid[:2], span = zoom[:2], zoom[2]
+            mid[2] = hi[2] - span
+        ax.set_xlim(mid[0] - span, mid[0] + span)
+        ax.set_ylim(mid[1] - span, mid[1] + span)
+        ax.set_zlim(mid[2] - span, mid[2] + span)
+        ax.view_init(elev=35 if k == 0 else 62, azim=-60 if k == 0 else -95)
+        ax.set_axis_off()
+        ax.set_title(title if k == 0 else "the meshing zone at the WG major axis")
+    _footer(fig, settings)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    return fig

@@ -257,7 +257,8 @@ def test_cli_design_writes_the_drive(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "max deviation" in out
     for f in ("flexspline.step", "circular_spline.step", "wave_generator.step", "assembly.step", "flexspline.stl",
-              "circular_spline.stl", "outlines.dxf", "drawing.svg", "assembly.png", "design.toml", "cad_report.json"):  # fmt: skip
+              "circular_spline.stl", "outlines.dxf", "drawing.svg", "assembly.png", "render.png", "design.toml",
+              "cad_report.json"):  # fmt: skip
         assert (tmp_path / f).stat().st_size > 300, f
     assert not list(tmp_path.glob(".*"))  # no half-written temporary files left
 

@@ -228,6 +228,46 @@ def write_assembly_picture(parts: Parts, path: str | Path, psi_deg: float = 0.0,
     return save_figure(fig, Path(path).with_suffix(""), ("png", "svg"))
 
 
+def write_render(parts: Parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float = 5e-3) -> list[Path]:
+    """A shaded 3-D rendering (PNG) of the assembly at WG angle ψ and of the meshing zone, from
+    the solids' outlines sampled to ``chord_mm`` and extruded by manifold3d."""
+    import manifold3d as mf
+
+    from ..plots import plot_render, save_figure
+    from .deformed import deformed_fs
+
+    d = parts.design
+    b = d.gear.face_width_mm
+    rot = math.radians(psi_deg)
+
+    def turn(p):
+        c, s_ = math.cos(rot), math.sin(rot)
+        return np.stack([p[:, 0] * c + p[:, 1] * s_, -p[:, 0] * s_ + p[:, 1] * c], axis=1)
+
+    fsd = deformed_fs(d, rot)
+    bottom = [f for f in fsd.Faces() if f.BoundingBox().zmax < 1e-3][0]
+    loops = {
+        "circular spline": [_discretise(parts.profiles["circular spline"][0], chord_mm),
+                            _discretise(parts.profiles["circular spline"][1][0], chord_mm)],
+        "flexspline": [_discretise(w.Edges(), chord_mm) for w in [bottom.outerWire(), *bottom.innerWires()]],
+        "wave generator": [turn(_discretise(parts.profiles["wave generator"][0], chord_mm)),
+                           turn(_discretise(parts.profiles["wave generator"][1][0], chord_mm))],
+    }  # fmt: skip
+    colours = {
+        "circular spline": (0.62, 0.64, 0.68),
+        "flexspline": (0.25, 0.50, 0.85),
+        "wave generator": (0.92, 0.58, 0.18),
+    }
+    meshes = {}
+    for name, ls in loops.items():
+        m = mf.CrossSection([lp * 1000.0 for lp in ls], mf.FillRule.EvenOdd).extrude(b * 1000.0).to_mesh()
+        meshes[name] = (np.asarray(m.vert_properties)[:, :3] / 1000.0, np.asarray(m.tri_verts), colours[name])
+    zx, zy = d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot)
+    fig = plot_render(meshes, {"design": d.name, "wg_angle_deg": psi_deg, "chord_um": chord_mm * 1e3},
+                      zoom=(zx, zy, 1.2), title=f"{d.name} at WG angle {psi_deg:g}°")  # fmt: skip
+    return save_figure(fig, Path(path).with_suffix(""), ("png",))
+
+
 def export_all(parts: Parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
                psi_deg: float = 0.0, cs_as: str = "spline") -> dict[str, Any]:  # fmt: skip
     """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV."""
@@ -275,6 +315,7 @@ def export_all(parts: Parts, out: str | Path, formats: tuple[str, ...] = ("step"
         t0 = time.perf_counter()
         written["files"] += [str(p) for p in write_svg(parts, out / "drawing.svg")]
         written["files"] += [str(p) for p in write_assembly_picture(parts, out / "assembly.png", psi_deg)]
+        written["files"] += [str(p) for p in write_render(parts, out / "render.png", psi_deg)]
         written["timings_s"]["svg"] = time.perf_counter() - t0
     save_design(parts.design, out / "design.toml")
     save_design(parts.design, out / "design.json")
