@@ -8,8 +8,8 @@ from swgcad.check import check_design
 from swgcad.cs import cs_curve
 
 preset_name = "paper-optimized"
-sweep_from = 0.99  # deflection factors swept
-sweep_to = 1.03
+sweep_from = 1.0  # deflection factors swept (1.0 = the CS's own)
+sweep_to = 1.02
 steps = 5
 angles = 36  # WG angles checked per value
 
