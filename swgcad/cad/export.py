@@ -199,30 +199,36 @@ def write_svg(parts: Parts, path: str | Path, chord_mm: float = 2e-3) -> list[Pa
     return save_figure(fig, Path(path).with_suffix(""), ("svg", "png"))
 
 
-def write_assembly_picture(parts: Parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float = 2e-3) -> list[Path]:
-    """PNG/SVG picture of the assembly at WG angle ψ: CS, the deformed flexspline, the cam."""
-    from ..plots import plot_drawing, save_figure
+def _assembly_loops(parts: Parts, psi_deg: float, chord_mm: float) -> dict[str, list[np.ndarray]]:
+    """Outline loops (mm) of the CS, the flexspline deformed at ψ and the cam turned to ψ."""
     from .deformed import deformed_fs
 
-    cq_fs = deformed_fs(parts.design, math.radians(psi_deg))
-    bottom = [f for f in cq_fs.Faces() if f.BoundingBox().zmax < 1e-3][0]
-    loops_fs = [_discretise(w.Edges(), chord_mm) for w in [bottom.outerWire(), *bottom.innerWires()]]
-    wg = parts.profiles["wave generator"]
+    fsd = deformed_fs(parts.design, math.radians(psi_deg))
+    bottom = [f for f in fsd.Faces() if f.BoundingBox().zmax < 1e-3][0]
     rot = math.radians(psi_deg)
 
     def turn(p):
         c, s_ = math.cos(rot), math.sin(rot)
         return np.stack([p[:, 0] * c + p[:, 1] * s_, -p[:, 0] * s_ + p[:, 1] * c], axis=1)
 
-    loops = {
-        "circular spline": [_discretise(parts.profiles["circular spline"][0], chord_mm),
-                            _discretise(parts.profiles["circular spline"][1][0], chord_mm)],
-        "flexspline": loops_fs,
-        "wave generator": [turn(_discretise(wg[0], chord_mm)), turn(_discretise(wg[1][0], chord_mm))],
-    }  # fmt: skip
+    cs_out, cs_holes = parts.profiles["circular spline"]
+    wg_out, wg_holes = parts.profiles["wave generator"]
+    return {
+        "circular spline": [_discretise(cs_out, chord_mm)] + [_discretise(h, chord_mm) for h in cs_holes],
+        "flexspline": [_discretise(w.Edges(), chord_mm) for w in [bottom.outerWire(), *bottom.innerWires()]],
+        "wave generator": [turn(_discretise(wg_out, chord_mm))] + [turn(_discretise(h, chord_mm)) for h in wg_holes],
+    }
+
+
+def write_assembly_picture(parts: Parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float = 2e-3) -> list[Path]:
+    """PNG/SVG picture of the assembly at WG angle ψ: CS, the deformed flexspline, the cam."""
+    from ..plots import plot_drawing, save_figure
+
     d = parts.design
-    fig = plot_drawing(loops, {"design": d.name, "wg_angle_deg": psi_deg, "z1": d.gear.z_flex, "z2": d.gear.z_circ,
-                               "deflection_mm": d.u0}, detail_center=(d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot)))  # fmt: skip
+    rot = math.radians(psi_deg)
+    fig = plot_drawing(_assembly_loops(parts, psi_deg, chord_mm),
+                       {"design": d.name, "wg_angle_deg": psi_deg, "z1": d.gear.z_flex, "z2": d.gear.z_circ,
+                        "deflection_mm": d.u0}, detail_center=(d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot)))  # fmt: skip
     fig.axes[0].set_title(f"{d.name}: assembly at WG angle {psi_deg:g}° (flexspline deformed)")
     fig.axes[1].set_title("detail at the WG major axis")
     return save_figure(fig, Path(path).with_suffix(""), ("png", "svg"))
@@ -234,32 +240,17 @@ def write_render(parts: Parts, path: str | Path, psi_deg: float = 0.0, chord_mm:
     import manifold3d as mf
 
     from ..plots import plot_render, save_figure
-    from .deformed import deformed_fs
 
     d = parts.design
     b = d.gear.face_width_mm
     rot = math.radians(psi_deg)
-
-    def turn(p):
-        c, s_ = math.cos(rot), math.sin(rot)
-        return np.stack([p[:, 0] * c + p[:, 1] * s_, -p[:, 0] * s_ + p[:, 1] * c], axis=1)
-
-    fsd = deformed_fs(d, rot)
-    bottom = [f for f in fsd.Faces() if f.BoundingBox().zmax < 1e-3][0]
-    loops = {
-        "circular spline": [_discretise(parts.profiles["circular spline"][0], chord_mm),
-                            _discretise(parts.profiles["circular spline"][1][0], chord_mm)],
-        "flexspline": [_discretise(w.Edges(), chord_mm) for w in [bottom.outerWire(), *bottom.innerWires()]],
-        "wave generator": [turn(_discretise(parts.profiles["wave generator"][0], chord_mm)),
-                           turn(_discretise(parts.profiles["wave generator"][1][0], chord_mm))],
-    }  # fmt: skip
     colours = {
         "circular spline": (0.62, 0.64, 0.68),
         "flexspline": (0.25, 0.50, 0.85),
         "wave generator": (0.92, 0.58, 0.18),
     }
     meshes = {}
-    for name, ls in loops.items():
+    for name, ls in _assembly_loops(parts, psi_deg, chord_mm).items():
         m = mf.CrossSection([lp * 1000.0 for lp in ls], mf.FillRule.EvenOdd).extrude(b * 1000.0).to_mesh()
         meshes[name] = (np.asarray(m.vert_properties)[:, :3] / 1000.0, np.asarray(m.tri_verts), colours[name])
     zx, zy = d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot)
