@@ -347,7 +347,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         return 2
     cs = cs_curve(design)
     if args.meshes:
-        from .check import check_files
+        from .filecheck import check_files
 
         res = check_files(args.meshes[0], args.meshes[1], design, n_psi=args.angles, chord_mm=args.chord_um * 1e-3)
         st = {"design": design.name, "fs_stl": args.meshes[0], "cs_stl": args.meshes[1], "n_psi": args.angles}
