@@ -1,20 +1,143 @@
-"""Command line: ``swgcad profile | conjugate …``.  ``main(argv) -> int``.
+"""Command line: ``swgcad profile | conjugate | analyze | optimize | design | check``.
+``main(argv) -> int``.
 
-Exit status: 0 success, 2 bad input (one clear line on stderr, never a traceback).
+Exit status (each has one meaning):
+
+====  ==========================================================================================
+0     done; for ``check``: no interference
+1     an internal error (a bug: the traceback is printed; please report it)
+2     bad input: a bad flag, design file, design or mesh; one line ``swgcad: error: …`` on
+      stderr naming the flag or field, the value and what is allowed, never a traceback
+3     ``check``: interference found
+4     ``optimize``: no feasible design found
+130   interrupted (SIGINT, Ctrl-C); no partial file is left
+143   terminated (SIGTERM); no partial file is left
+====  ==========================================================================================
+
+Every numeric flag is checked where it enters (finite, in range).  Each run records the files it
+wrote in ``swgcad-manifest.json`` in its output folder and removes the files an earlier run of the
+same command, or of another design, left there (see :class:`swgcad._io.OutputRun`).  Progress
+and status lines go to stderr only when it is a terminal.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .errors import SwgcadError
-from .params import MAPPINGS, PRESETS, Design, load_design, preset, save_design
+from ._io import OutputRun, current_run
+from .errors import ParameterError, SwgcadError, short_repr
+from .params import (
+    MAPPINGS,
+    PRESETS,
+    Design,
+    check_path,
+    check_pose_budget,
+    load_design,
+    preset,
+    save_design,
+)
 
-__all__ = ["main"]
+__all__ = ["main", "EXIT_CODES", "MAX_POINTS"]
+
+EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT, EXIT_INTERFERENCE, EXIT_INFEASIBLE = 0, 1, 2, 3, 4
+EXIT_INTERRUPTED, EXIT_TERMINATED = 130, 128 + signal.SIGTERM
+EXIT_CODES = {
+    EXIT_OK: "done; check: no interference",
+    EXIT_BUG: "internal error (a bug; the traceback is printed)",
+    EXIT_BAD_INPUT: "bad input (one line on stderr names the flag or field, the value and what is allowed)",
+    EXIT_INTERFERENCE: "check: interference found",
+    EXIT_INFEASIBLE: "optimize: no feasible design found",
+    EXIT_INTERRUPTED: "interrupted (SIGINT); no partial file is left",
+    EXIT_TERMINATED: "terminated (SIGTERM); no partial file is left",
+}
+MAX_POINTS = 100_000
+"""Upper bound of ``profile --points`` (one CSV row each)."""
+FORMATS = ("step", "stl", "dxf", "svg")
+
+
+# --------------------------------------------------------------------------- flags
+def _show(text: str) -> str:
+    return text if text.isprintable() and 0 < len(text) <= 60 else short_repr(text)
+
+
+def _int_flag(lo: int, hi: int) -> object:
+    """argparse ``type=``: a whole number in [lo, hi] (argparse names the flag)."""
+
+    def parse(text: str) -> int:
+        allowed = f"is not allowed: a whole number in [{lo}, {hi}]"
+        try:
+            v = int(text.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{_show(text)} {allowed}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{_show(text)} {allowed}")
+        return v
+
+    return parse
+
+
+def _float_flag(lo: float, hi: float, *, lo_open: bool = False) -> object:
+    """argparse ``type=``: a finite number in [lo, hi] (or (lo, hi])."""
+
+    def parse(text: str) -> float:
+        allowed = f"is not allowed: a finite number in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{_show(text)} {allowed}") from None
+        if not (math.isfinite(v) and lo <= v <= hi) or (lo_open and v == lo):
+            raise argparse.ArgumentTypeError(f"{_show(text)} {allowed}")
+        return v
+
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one error line, ``swgcad: error: …``, and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        msg = " ".join(message.split()) or "bad arguments"
+        if msg.startswith("argument "):
+            msg = msg[len("argument ") :]
+        sys.stderr.write(f"swgcad: error: {msg} (see {self.prog} --help)\n")
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+class _Status:
+    """Transient status lines on stderr, only when it is a terminal (the library never prints)."""
+
+    def __init__(self) -> None:
+        self.open = False
+
+    @property
+    def enabled(self) -> bool:
+        try:
+            return sys.stderr.isatty()
+        except (AttributeError, ValueError):
+            return False
+
+    def line(self, text: str) -> None:
+        if self.enabled:
+            sys.stderr.write("\r\033[K" + text)
+            sys.stderr.flush()
+            self.open = True
+
+    def done(self, text: str | None = None) -> None:
+        if text is not None:
+            self.line(text)
+        if self.open:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+            self.open = False
+
+
+_status = _Status()
 
 
 def _design_args(p: argparse.ArgumentParser) -> None:
@@ -29,7 +152,15 @@ def _load(args: argparse.Namespace) -> Design:
 
 
 def _out_dir(args: argparse.Namespace, design: Design) -> Path:
-    return Path(args.out) if args.out else Path("out") / design.name
+    """``--out``, or ``out/<design name>``: the name is a validated file name (never ``..``)."""
+    run = current_run()
+    if run is not None:
+        run.design = design.name
+    if args.out is not None:
+        return check_path(args.out, "--out")
+    if design.name in (".", "..") or os.sep in design.name or "/" in design.name:  # refused by Design already
+        raise ParameterError("name", design.name, "a name that stays inside out/")
+    return Path("out") / design.name
 
 
 def _table(rows: Sequence[tuple[str, str]], title: str) -> str:
@@ -155,13 +286,14 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if args.compare:
         other = _load_other(args.compare)
         if other.name == design.name:
-            other = other.with_(name=other.name + "-2")
+            other = other.with_(name=other.name[:98] + "-2")
         designs.append(other)
     out = _out_dir(args, design)
     analyses = {}
     for i, d in enumerate(designs, 1):
-        print(f"[{i}/{len(designs)}] analysing {d.name} …", file=sys.stderr, flush=True)
+        _status.line(f"[{i}/{len(designs)}] analysing {d.name} …")
         analyses[d.name] = analyze(d)
+    _status.done()
     write_analysis_report(analyses, out)
     rows = summary_rows(analyses)
     w = max(len(r[0]) for r in rows)
@@ -188,12 +320,11 @@ class _Progress:
         width = 30
         done = int(width * min(n, self.total) / max(self.total, 1))
         best = f"  best F {h['best_F']:.5f}" if "best_F" in h else ""
-        sys.stderr.write(
-            f"\r{self.label} [{'#' * done}{'.' * (width - done)}] {n}/{self.total}{best}  {h['elapsed_s']:.1f} s"
+        _status.line(
+            f"{self.label} [{'#' * done}{'.' * (width - done)}] {n}/{self.total}{best}  {h['elapsed_s']:.1f} s"
         )
-        sys.stderr.flush()
         if n >= self.total:
-            sys.stderr.write("\n")
+            _status.done()
 
 
 def _weights(text: str) -> tuple[float, float]:
@@ -201,8 +332,10 @@ def _weights(text: str) -> tuple[float, float]:
         w = tuple(float(v) for v in text.split(","))
     except ValueError:
         w = ()
-    if len(w) != 2:
-        raise argparse.ArgumentTypeError(f"--weights must be two numbers like 0.7,0.3, not {text!r}")
+    if len(w) != 2 or not all(math.isfinite(v) and 0 <= v <= 1e6 for v in w) or not any(w):
+        raise argparse.ArgumentTypeError(
+            f"{_show(text)} is not allowed: two numbers in [0, 1e6], not both 0, like 0.7,0.3"
+        )
     return w  # type: ignore[return-value]
 
 
@@ -219,19 +352,22 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     space = DesignSpace(base)
     obj = Objective(space, weights=args.weights)
     res = optimize(obj, seed=args.seed, workers=args.workers, maxiter=args.maxiter, popsize=args.popsize,
-                   polish=args.polish, progress=_Progress(args.maxiter, "optimize"), name=f"{base.name}-opt")  # fmt: skip
+                   polish=args.polish, progress=_Progress(args.maxiter, "optimize"),
+                   name=f"{base.name[:96]}-opt")  # fmt: skip
+    _status.done()
     if not res.evaluation.feasible:
         print(f"swgcad: no feasible design found ({res.evaluation.reason}); widen the bounds or relax the constraints",
               file=sys.stderr)  # fmt: skip
-        return 3
+        return EXIT_INFEASIBLE
     save_design(res.design, out / f"{res.design.name}.toml")
     write_csv(out / "convergence.csv", ["generation", "best_F", "elapsed_s"],
               [[h["generation"] for h in res.history], [h["best_F"] for h in res.history],
                [h["elapsed_s"] for h in res.history]], [f"{k}={v}" for k, v in res.settings.items()])  # fmt: skip
     save_figure(plot_convergence(res.history, {"seed": args.seed, "workers": args.workers, "weights": list(args.weights)}),
                 out / "convergence", ("png", "svg"))  # fmt: skip
-    print("analysing the initial and the optimized design at full resolution …", file=sys.stderr)
+    _status.line("analysing the initial and the optimized design at full resolution …")
     analyses = {base.name: analyze(base), res.design.name: analyze(res.design)}
+    _status.done()
     e0 = obj.evaluate(space.x0())
     rows = []
     for k in space.names:
@@ -257,6 +393,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             "summary": {n: a.summary() for n, a in analyses.items()}}  # fmt: skip
     if args.pareto:
         front = pareto_front(obj, seed=args.seed, progress=_Progress(20, "pareto  "))
+        _status.done()
         pts = {"initial": (max(e0.J_um, 0.0) if e0.feasible else math.nan, s0["effective_height_mm"]),
                "weighted-sum optimum": (max(res.evaluation.J_um, 0), res.evaluation.h_e_mm)}  # fmt: skip
         save_figure(
@@ -279,38 +416,47 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------- design (CAD)
+def _formats(text: str) -> tuple[str, ...]:
+    formats = tuple(dict.fromkeys(f.strip().lower() for f in text.split(",") if f.strip()))
+    if not formats or any(f not in FORMATS for f in formats):
+        raise ParameterError("--formats", text, "a comma list of " + ", ".join(FORMATS))
+    return formats
+
+
+def _bolt_holes(text: str) -> tuple[int, float, float]:
+    allowed = "COUNT,DIAMETER,PCD (e.g. 12,2.5,61.5): a count in [1, 1000], diameters in mm, finite and > 0"
+    try:
+        n, dia, pcd = text.split(",")
+        bolts = (int(n), float(dia), float(pcd))
+    except ValueError:
+        raise ParameterError("--bolt-holes", text, allowed) from None
+    if not (1 <= bolts[0] <= 1000 and all(math.isfinite(v) and 0 < v <= 1e5 for v in bolts[1:])):
+        raise ParameterError("--bolt-holes", text, allowed)
+    return bolts
+
+
 def cmd_design(args: argparse.Namespace) -> int:
     import time
 
+    formats = _formats(args.formats)
+    bolts = _bolt_holes(args.bolt_holes) if args.bolt_holes is not None else None
     design = _load(args)
     out = _out_dir(args, design)
-    formats = tuple(f.strip().lower() for f in args.formats.split(",") if f.strip())
-    bad = [f for f in formats if f not in ("step", "stl", "dxf", "svg")]
-    if bad:
-        print(f"swgcad: error: --formats {','.join(bad)} unknown; allowed: step, stl, dxf, svg", file=sys.stderr)
-        return 2
-    bolts = None
-    if args.bolt_holes:
-        try:
-            n, dia, pcd = args.bolt_holes.split(",")
-            bolts = (int(n), float(dia), float(pcd))
-        except ValueError:
-            print(f"swgcad: error: --bolt-holes must be COUNT,DIAMETER,PCD (e.g. 12,2.5,61.5), not {args.bolt_holes!r}",
-                  file=sys.stderr)  # fmt: skip
-            return 2
-    if not args.chord_um > 0:
-        print("swgcad: error: --chord-um must be > 0", file=sys.stderr)
-        return 2
     t0 = time.perf_counter()
-    print("building solids (loading the CAD kernel) …", file=sys.stderr, flush=True)
+    _status.line("building solids (loading the CAD kernel) …")
     from .cad.export import export_all
     from .cad.parts import build as build_parts
     from .export import write_json
 
-    parts = build_parts(design, variant=args.variant, bolt_holes=bolts)
-    print("exporting …", file=sys.stderr, flush=True)
+    def progress(stage: str, fraction: float) -> None:
+        _status.line(f"building solids: {stage} [{'#' * int(20 * fraction):.<20}] {100 * fraction:3.0f} %  "
+                     f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
+
+    parts = build_parts(design, variant=args.variant, bolt_holes=bolts, progress=progress)
+    _status.line(f"exporting {', '.join(formats)} …  {time.perf_counter() - t0:.1f} s")
     written = export_all(parts, out, formats, chord_mm=args.chord_um * 1e-3, psi_deg=args.wg_angle,
                          cs_as="polyline" if args.dxf_polyline else "spline")  # fmt: skip
+    _status.done()
     write_json(out / "cad_report.json", {"design": design.to_dict(), "parts": parts.report, "exports": written,
                                           "chord_um": args.chord_um, "wg_angle_deg": args.wg_angle})  # fmt: skip
     r = parts.report
@@ -337,14 +483,15 @@ def cmd_check(args: argparse.Namespace) -> int:
     from .export import write_json
     from .plots import plot_check, plot_worst, save_figure
 
-    design = _load(args)
-    out = _out_dir(args, design)
     if not 8 <= args.angles <= 100_000:
-        print("swgcad: error: --angles must be in [8, 100000]", file=sys.stderr)
-        return 2
+        raise ParameterError("--angles", args.angles, "a whole number in [8, 100000]")
     if args.meshes and len(args.meshes) != 2:
-        print("swgcad: error: give two meshes, FS.stl CS.stl (or none to check the design itself)", file=sys.stderr)
-        return 2
+        raise ParameterError("meshes", args.meshes, "two meshes, FS.stl CS.stl (or none to check the design itself)")
+    for m in args.meshes:
+        check_path(m, "mesh file")
+    design = _load(args)
+    check_pose_budget(args.angles, design.gear.z_flex, "--angles")
+    out = _out_dir(args, design)
     cs = cs_curve(design)
     if args.meshes:
         from .filecheck import check_files
@@ -380,16 +527,22 @@ def cmd_check(args: argparse.Namespace) -> int:
     print(f"interference check of {design.name}: {verdict} -> {out / 'check_report.md'}")
     print(f"  worst: psi {w['psi_deg']:.3f} deg, overlap {w['overlap_area_mm2'] * 1e6:.3f} um2, teeth {w['teeth'][:12]}"
           f"{' ...' if len(w['teeth']) > 12 else ''}; min clearance {float(res.min_clearance_mm.min()) * 1e3:.4f} um")  # fmt: skip
-    return 3 if res.interferes else 0
+    return EXIT_INTERFERENCE if res.interferes else EXIT_OK
 
 
 # --------------------------------------------------------------------------- main
+def _epilog() -> str:
+    return "exit status:\n" + "\n".join(f"  {code:>3}  {what}" for code, what in EXIT_CODES.items())
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="swgcad", description="Strain wave gear design with double-circular-arc teeth.")
+    p = _Parser(prog="swgcad", description="Strain wave gear design with double-circular-arc teeth.",
+                epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     sp = sub.add_parser("profile", help="the flexspline DCA tooth: CSV, PNG/SVG plot, summary")
     _design_args(sp)
-    sp.add_argument("--points", type=int, default=400, help="samples along the flank (default 400)")
+    sp.add_argument("--points", type=_int_flag(10, MAX_POINTS), default=400,
+                    help=f"samples along the flank, 10 to {MAX_POINTS} (default 400)")  # fmt: skip
     sp.set_defaults(func=cmd_profile)
     sc = sub.add_parser("conjugate", help="the conjugate circular spline, conjugate zones and their plot")
     _design_args(sc)
@@ -406,10 +559,13 @@ def build_parser() -> argparse.ArgumentParser:
     so = sub.add_parser("optimize", help="optimize the tooth parameters: weighted sum (and --pareto front)")
     _design_args(so)
     so.add_argument("--weights", type=_weights, default=(0.7, 0.3), help="w1,w2 of F = w1*J/j_ref + w2*(1 - h_e/h_ref)")
-    so.add_argument("--seed", type=int, default=0, help="random seed (same seed, same result)")
-    so.add_argument("--workers", type=int, default=1, help="parallel evaluations (processes)")
-    so.add_argument("--maxiter", type=int, default=25, help="generations of differential evolution (default 25)")
-    so.add_argument("--popsize", type=int, default=8, help="population per variable (default 8)")
+    so.add_argument("--seed", type=_int_flag(0, 2**32 - 1), default=0,
+                    help="random seed, 0 to 2**32-1 (same seed, same result)")  # fmt: skip
+    so.add_argument("--workers", type=_int_flag(1, 256), default=1, help="parallel evaluations (processes), 1 to 256")
+    so.add_argument("--maxiter", type=_int_flag(1, 100_000), default=25,
+                    help="generations of differential evolution, 1 to 100000 (default 25)")  # fmt: skip
+    so.add_argument("--popsize", type=_int_flag(1, 1000), default=8,
+                    help="population per variable, 1 to 1000 (default 8)")  # fmt: skip
     so.add_argument("--polish", action="store_true", help="finish with a bounded local L-BFGS-B step")
     so.add_argument("--pareto", action="store_true", help="also the (J, h_e) Pareto front with NSGA-II")
     so.set_defaults(func=cmd_optimize)
@@ -425,8 +581,10 @@ def build_parser() -> argparse.ArgumentParser:
     sd.add_argument(
         "--formats", default="step,stl,dxf", help="comma list of step, stl, dxf, svg (default step,stl,dxf)"
     )
-    sd.add_argument("--chord-um", type=float, default=1.0, help="STL chord tolerance in µm (default 1)")
-    sd.add_argument("--wg-angle", type=float, default=0.0, help="WG angle of the assembly, deg (default 0)")
+    sd.add_argument("--chord-um", type=_float_flag(0.01, 1000.0), default=1.0,
+                    help="STL chord tolerance in µm, 0.01 to 1000 (default 1)")  # fmt: skip
+    sd.add_argument("--wg-angle", type=_float_flag(-360.0, 360.0), default=0.0,
+                    help="WG angle of the assembly, deg, -360 to 360 (default 0)")  # fmt: skip
     sd.add_argument("--dxf-polyline", action="store_true", help="CS flanks in the DXF as fine polylines, not SPLINE")
     sd.set_defaults(func=cmd_design)
     sk = sub.add_parser(
@@ -436,26 +594,60 @@ def build_parser() -> argparse.ArgumentParser:
         "meshes", nargs="*", metavar="MESH", help="FS.stl CS.stl: check exported meshes instead of the design"
     )
     _design_args(sk)
-    sk.add_argument("--angles", type=int, default=360, help="WG angles over a revolution (default 360)")
-    sk.add_argument("--chord-um", type=float, default=1.0, help="chord tolerance of the meshes, µm (default 1)")
+    sk.add_argument("--angles", type=int, default=360,
+                    help="WG angles over a revolution, 8 to 100000, at most 2e6 / z_flex (default 360)")  # fmt: skip
+    sk.add_argument("--chord-um", type=_float_flag(0.01, 1000.0), default=1.0,
+                    help="chord tolerance of the meshes, µm, 0.01 to 1000 (default 1)")  # fmt: skip
     sk.set_defaults(func=cmd_check)
     return p
 
 
+class _Terminated(BaseException):
+    """Raised by the SIGTERM handler: unwinds like Ctrl-C, so every temporary file is removed."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # one unwinding is enough
+    raise _Terminated()
+
+
+def _error(text: str) -> None:
+    _status.done()
+    sys.stderr.write("swgcad: error: " + " ".join(str(text).split()) + "\n")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; returns the exit status (argparse errors and ``--help`` raise SystemExit)."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    if getattr(args, "points", 400) < 10:
-        print("swgcad: error: --points must be at least 10", file=sys.stderr)
-        return 2
     try:
-        return int(args.func(args))
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread: leave the handler alone
+        previous = None
+    try:
+        with OutputRun(args.command):
+            return int(args.func(args))
     except SwgcadError as err:
-        print(f"swgcad: error: {err}", file=sys.stderr)
-        return 2
+        _error(str(err))
+        return EXIT_BAD_INPUT
     except OSError as err:
-        print(f"swgcad: error: {err.strerror or err}: {err.filename or ''}".rstrip(": "), file=sys.stderr)
-        return 2
+        where = f": {err.filename}" if err.filename else ""
+        _error(f"{err.strerror or err}{where}")
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        _error("out of memory; use a coarser design (analysis.n_profile, analysis.n_phi) or fewer --angles")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        _status.done()
+        sys.stderr.write("swgcad: interrupted\n")
+        return EXIT_INTERRUPTED
+    except _Terminated:
+        _status.done()
+        sys.stderr.write("swgcad: terminated\n")
+        return EXIT_TERMINATED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
+import os
+import re
 import sys
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from ._dca import DcaGeometry, dca_geometry, dca_violations
 from .errors import ParameterError
@@ -35,41 +38,126 @@ __all__ = [
     "load_design",
     "save_design",
     "design_from_dict",
+    "NAME_MAX_CHARS",
+    "MAX_PHI_X_PROFILE",
+    "MAX_RING_SAMPLES",
+    "MAX_CHECK_POSES",
+    "MAX_FLANK_SAMPLES",
+    "MAX_PARAMS_FILE_BYTES",
+    "check_pose_budget",
+    "check_path",
+    "real_number",
+    "whole_number",
 ]
 
 MAPPINGS = ("distributed", "seed", "arc-length", "classical")
 WG_SHAPES = ("cosine", "elliptical")
 CS_KINDS = ("envelope", "dca")
 
+# --------------------------------------------------------------------------- resource bounds
+# Every array whose size is a product of settings is bounded before it is allocated, so a design
+# inside the box cannot exhaust memory.  The defaults (z 160/162, n_profile 1200, n_phi 1441) are
+# far inside; the bytes quoted are measured peaks.
+MAX_PHI_X_PROFILE = 20_000_000
+"""n_phi · n_profile: the meshing-equation grid of the conjugate solve (defaults: 1.7e6)."""
+MAX_RING_SAMPLES = 20_000_000
+"""z_circ · n_profile: the CS ring outline, ~46 bytes each measured, ≤ ~1 GiB (defaults: 1.9e5)."""
+MAX_CHECK_POSES = 2_000_000
+"""WG angles · z_flex: tooth poses of the interference check, ~1 kB each measured, ≤ ~2 GiB, about
+20 s (defaults: 360 · 160 = 5.8e4)."""
+MAX_FLANK_SAMPLES = 1_000_000
+"""Samples along one flank asked of :meth:`FlexTooth.sample` and its outlines."""
+MAX_PARAMS_FILE_BYTES = 1_000_000
+"""A design file larger than this is refused unread (a design is well under 2 kB)."""
+NAME_MAX_CHARS = 100
+"""Longest design name; a name is also the default output folder ``out/<name>``."""
+_NAME_RE = re.compile(r"[A-Za-z0-9](?:[A-Za-z0-9 _.+-]*[A-Za-z0-9_+-])?")
+_NAME_ALLOWED = (
+    f"1 to {NAME_MAX_CHARS} characters: letters A-Z a-z, digits, and - _ . + or space inside; "
+    "starting with a letter or digit, not ending in a dot or space"
+)
+
+
+def _g(n: float) -> str:
+    """A count in short form: 2e7, 1.73e6."""
+    return f"{n:.3g}".replace("e+0", "e").replace("e+", "e")
+
+
+def check_pose_budget(n_psi: int, z_flex: int, field: str = "n_psi") -> None:
+    """Refuse ``n_psi`` WG angles × ``z_flex`` teeth above :data:`MAX_CHECK_POSES`."""
+    if n_psi * z_flex > MAX_CHECK_POSES:
+        raise ParameterError(
+            field, n_psi,
+            f"{field} * gear.z_flex <= {_g(MAX_CHECK_POSES)} tooth poses (here {n_psi} * {z_flex} = "
+            f"{_g(n_psi * z_flex)}); use at most {MAX_CHECK_POSES // z_flex} angles for this design",
+        )  # fmt: skip
+
+
+def check_path(path: Any, what: str) -> Path:
+    """A file-system path as a :class:`Path`; a NUL or an empty name is a ParameterError."""
+    if isinstance(path, bytes):
+        path = os.fsdecode(path)
+    if not isinstance(path, (str, os.PathLike)):
+        raise ParameterError(what, path, "a file path (str or Path)")
+    text = os.fspath(path)
+    if not isinstance(text, str) or not text or "\0" in text:
+        raise ParameterError(what, text, "a non-empty path without NUL characters")
+    return Path(text)
+
 
 # --------------------------------------------------------------------------- validation helpers
-def _real(obj: Any, name: str, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> float:
-    """Validate and coerce a real number in [lo, hi] (open ends where asked)."""
-    value = getattr(obj, name)
-    where = f"{type(obj).__name__.lower()}.{name}"
+def _where(obj: Any, name: str) -> str:
+    """The dotted key of a field as the file spells it (``wave_generator.shape``); a section
+    nested elsewhere (``analysis.cs_tooth``) is renamed by :func:`_renamed`."""
+    return f"{getattr(type(obj), '_section', type(obj).__name__.lower())}.{name}"
+
+
+def real_number(value: Any, where: str, lo: float, hi: float, *, lo_open: bool = False,
+                hi_open: bool = False) -> float:  # fmt: skip
+    """``value`` as a float in [lo, hi] (open ends where asked), else a ParameterError naming
+    ``where``.  Bools, strings, NaN, infinities and integers too large for a float are refused."""
     lb = "(" if lo_open else "["
     rb = ")" if hi_open else "]"
     allowed = f"a finite number in {lb}{lo:g}, {hi:g}{rb}"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ParameterError(where, value, allowed)
-    v = float(value)
+    try:
+        v = float(value)
+    except (OverflowError, ValueError, TypeError):  # 10**400
+        raise ParameterError(where, value, allowed) from None
     if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi):
         raise ParameterError(where, value, allowed)
+    return v
+
+
+def whole_number(value: Any, where: str, lo: int, hi: int) -> int:
+    """``value`` as an int in [lo, hi] (an integral float is accepted), else a ParameterError."""
+    allowed = f"a whole number in [{lo}, {hi}]"
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(where, value, allowed)
+    if not isinstance(value, numbers.Integral):
+        try:
+            f = float(value)
+        except (OverflowError, ValueError, TypeError):
+            raise ParameterError(where, value, allowed) from None
+        if not (math.isfinite(f) and f.is_integer()):
+            raise ParameterError(where, value, allowed)
+        value = f
+    v = int(value)
+    if v < lo or v > hi:
+        raise ParameterError(where, value, allowed)
+    return v
+
+
+def _real(obj: Any, name: str, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> float:
+    """Validate and coerce a real number in [lo, hi] (open ends where asked)."""
+    v = real_number(getattr(obj, name), _where(obj, name), lo, hi, lo_open=lo_open, hi_open=hi_open)
     object.__setattr__(obj, name, v)
     return v
 
 
 def _int(obj: Any, name: str, lo: int, hi: int) -> int:
-    value = getattr(obj, name)
-    where = f"{type(obj).__name__.lower()}.{name}"
-    allowed = f"a whole number in [{lo}, {hi}]"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(where, value, allowed)
-    if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
-        raise ParameterError(where, value, allowed)
-    v = int(value)
-    if v < lo or v > hi:
-        raise ParameterError(where, value, allowed)
+    v = whole_number(getattr(obj, name), _where(obj, name), lo, hi)
     object.__setattr__(obj, name, v)
     return v
 
@@ -78,9 +166,17 @@ def _choice(obj: Any, name: str, choices: tuple[str, ...], *, optional: bool = F
     value = getattr(obj, name)
     if optional and value is None:
         return
-    if value not in choices:
-        where = f"{type(obj).__name__.lower()}.{name}"
-        raise ParameterError(where, value, "one of " + ", ".join(repr(c) for c in choices))
+    if not isinstance(value, str) or value not in choices:
+        raise ParameterError(_where(obj, name), value, "one of " + ", ".join(repr(c) for c in choices))
+
+
+def _renamed(err: ParameterError, default: str, where: str) -> ParameterError:
+    """``err`` with its field's section ``default`` replaced by the real dotted path ``where``."""
+    if where == default or not (err.field == default or err.field.startswith(default + ".")):
+        return err
+    new = ParameterError(where + err.field[len(default) :], err.value, err.allowed)
+    new.__cause__ = err.__cause__
+    return new
 
 
 # --------------------------------------------------------------------------- the dataclasses
@@ -96,6 +192,7 @@ class Gear:
     rim : flexspline rim thickness coefficient t* (t = t*·m under the tooth root)
     """
 
+    _section: ClassVar[str] = "gear"
     module_mm: float = 0.35
     z_flex: int = 160
     z_circ: int = 162
@@ -138,6 +235,7 @@ class Tooth:
     out; the arc-centre offsets l_a, e_a, l_f, e_f follow from them (SPEC.md §3).
     """
 
+    _section: ClassVar[str] = "tooth"
     addendum: float = 0.65
     clearance: float = 0.25
     rho_convex: float = 1.4
@@ -166,6 +264,7 @@ class WaveGenerator:
     offset from a true elliptical cam with the same major- and minor-axis deflection (SPEC.md §4).
     """
 
+    _section: ClassVar[str] = "wave_generator"
     deflection: float = 1.0
     shape: str = "cosine"
 
@@ -190,6 +289,7 @@ class Analysis:
     n_phi : grid points over φ1 ∈ [−π/2, π/2] used to bracket the meshing-equation roots
     """
 
+    _section: ClassVar[str] = "analysis"
     mapping: str = "distributed"
     cs: str = "envelope"
     flank_allowance_um: float = 0.0
@@ -222,8 +322,8 @@ class Design:
     analysis: Analysis = field(default_factory=Analysis)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name.strip() or any(c in self.name for c in '/\\:*?"<>|'):
-            raise ParameterError("name", self.name, "a non-empty string usable as a file name")
+        if not isinstance(self.name, str) or len(self.name) > NAME_MAX_CHARS or not _NAME_RE.fullmatch(self.name):
+            raise ParameterError("name", self.name, _NAME_ALLOWED)
         for fname, typ in (("gear", Gear), ("tooth", Tooth), ("wave_generator", WaveGenerator), ("analysis", Analysis)):
             if not isinstance(getattr(self, fname), typ):
                 raise ParameterError(fname, getattr(self, fname), f"a {typ.__name__}")
@@ -235,10 +335,17 @@ class Design:
                 f"(r_m = {self.r_m:.6g} mm); reduce deflection or rim, or add teeth",
             )  # fmt: skip
         a = self.analysis
-        if a.n_phi * a.n_profile > 20_000_000:
+        if a.n_phi * a.n_profile > MAX_PHI_X_PROFILE:
             raise ParameterError(
                 "analysis.n_phi", a.n_phi,
-                f"n_phi * n_profile <= 2e7 (here {a.n_phi * a.n_profile:.3g}); the defaults are 1441 and 1200",
+                f"analysis.n_phi * analysis.n_profile <= {_g(MAX_PHI_X_PROFILE)} (here {a.n_phi} * {a.n_profile} = "
+                f"{_g(a.n_phi * a.n_profile)}); the defaults are 1441 and 1200",
+            )  # fmt: skip
+        if self.gear.z_circ * a.n_profile > MAX_RING_SAMPLES:
+            raise ParameterError(
+                "analysis.n_profile", a.n_profile,
+                f"gear.z_circ * analysis.n_profile <= {_g(MAX_RING_SAMPLES)} (here {self.gear.z_circ} * {a.n_profile} "
+                f"= {_g(self.gear.z_circ * a.n_profile)}); use n_profile <= {MAX_RING_SAMPLES // self.gear.z_circ}",
             )  # fmt: skip
         for label, tooth in (("tooth", self.tooth), ("analysis.cs_tooth", self.analysis.cs_tooth)):
             if tooth is None:
@@ -292,12 +399,22 @@ class Design:
         """A copy with dotted-path changes, e.g. ``with_(**{"tooth.addendum": 0.6})``."""
         parts: dict[str, dict[str, Any]] = {}
         top: dict[str, Any] = {}
+        cs_tooth: dict[str, Any] = {}
         for key, value in changes.items():
             head, _, rest = key.partition(".")
-            if rest:
+            if head == "analysis" and rest.startswith("cs_tooth."):
+                cs_tooth[rest.partition(".")[2]] = value
+            elif rest:
                 parts.setdefault(head, {})[rest] = value
             else:
                 top[key] = value
+        if cs_tooth:  # starts from the CS tooth, or from the FS tooth where the CS has none of its own
+            sub = parts.setdefault("analysis", {})
+            base = sub.get("cs_tooth", self.analysis.cs_tooth)
+            base = self.tooth if base is None else base
+            if not isinstance(base, Tooth):
+                raise ParameterError("analysis.cs_tooth", base, "a Tooth or None")
+            sub["cs_tooth"] = _replace_checked(base, cs_tooth, "analysis.cs_tooth")
         for head, sub in parts.items():
             if head not in ("gear", "tooth", "wave_generator", "analysis"):
                 raise ParameterError(head, sub, "one of gear, tooth, wave_generator, analysis")
@@ -314,7 +431,10 @@ def _replace_checked(obj: Any, changes: dict[str, Any], where: str) -> Any:
     for key in changes:
         if key not in names:
             raise ParameterError(f"{where}.{key}", changes[key], "a known key: " + ", ".join(sorted(names)))
-    return replace(obj, **changes)
+    try:
+        return replace(obj, **changes)
+    except ParameterError as err:
+        raise _renamed(err, getattr(type(obj), "_section", where), where) from err.__cause__
 
 
 def _drop_none(d: dict[str, Any]) -> dict[str, Any]:
@@ -335,7 +455,10 @@ def _build(cls: type, data: Any, where: str) -> Any:
     kwargs = dict(data)
     if cls is Analysis and "cs_tooth" in kwargs:
         kwargs["cs_tooth"] = _build(Tooth, kwargs["cs_tooth"], "analysis.cs_tooth")
-    return cls(**kwargs)
+    try:
+        return cls(**kwargs)
+    except ParameterError as err:
+        raise _renamed(err, cls._section, where) from err.__cause__
 
 
 def design_from_dict(data: dict[str, Any]) -> Design:
@@ -353,21 +476,33 @@ def design_from_dict(data: dict[str, Any]) -> Design:
 
 
 def load_design(path: str | Path) -> Design:
-    """Read a design from a ``.toml`` or ``.json`` file."""
-    p = Path(path)
+    """Read a design from a ``.toml`` or ``.json`` file (at most :data:`MAX_PARAMS_FILE_BYTES`)."""
+    p = check_path(path, "params file")
     if p.suffix.lower() not in (".toml", ".json"):
         raise ParameterError("params file", str(p), "a .toml or .json file")
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as f:  # bounded read: a symlink to /dev/zero must not hang
+            raw = f.read(MAX_PARAMS_FILE_BYTES + 1)
     except OSError as err:
-        raise ParameterError("params file", str(p), f"a readable file ({err.strerror})") from err
+        raise ParameterError("params file", str(p), f"a readable file ({err.strerror or err})") from err
+    if len(raw) > MAX_PARAMS_FILE_BYTES:
+        raise ParameterError("params file", str(p), f"a design file of at most {MAX_PARAMS_FILE_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
         raise ParameterError("params file", str(p), f"a UTF-8 text file ({err.reason} at byte {err.start})") from err
+    kind = p.suffix[1:].upper()
     try:
-        data = tomllib.loads(text) if p.suffix.lower() == ".toml" else json.loads(text)
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as err:
-        raise ParameterError("params file", str(p), f"valid {p.suffix[1:].upper()} ({err})") from err
-    return design_from_dict(data)
+        data = tomllib.loads(text) if kind == "TOML" else json.loads(text)
+    except RecursionError as err:
+        raise ParameterError("params file", str(p), f"valid {kind} nested at most a few levels deep") from err
+    except ValueError as err:  # TOMLDecodeError, JSONDecodeError, an integer literal beyond 4300 digits
+        why = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise ParameterError("params file", str(p), f"valid {kind} ({why})") from err
+    try:
+        return design_from_dict(data)
+    except RecursionError as err:  # pragma: no cover - the parsers refuse deeper nesting first
+        raise ParameterError("params file", str(p), f"valid {kind} nested at most a few levels deep") from err
 
 
 def dumps_toml(design: Design) -> str:
@@ -384,7 +519,9 @@ def save_design(design: Design, path: str | Path) -> Path:
     """Write ``design`` as TOML or JSON (by suffix), atomically."""
     from ._io import write_text_atomic
 
-    p = Path(path)
+    if not isinstance(design, Design):
+        raise ParameterError("design", design, "a Design")
+    p = check_path(path, "params file")
     if p.suffix.lower() == ".toml":
         text = dumps_toml(design)
     elif p.suffix.lower() == ".json":

@@ -15,7 +15,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._dca import DcaGeometry
-from .params import Design, Tooth
+from .errors import ParameterError
+from .params import MAX_FLANK_SAMPLES, MAX_RING_SAMPLES, Design, Tooth, whole_number
 
 __all__ = ["Arc", "Line", "Segment", "FlexTooth", "flex_tooth", "SEGMENT_NAMES", "place_on_ring"]
 
@@ -109,7 +110,7 @@ class FlexTooth:
         n : (N, 2) ndarray, unit outward normals
         """
         g = self.geometry
-        s = np.asarray(s, dtype=float)
+        s = self._checked_s(s)
         th = self.theta(s)
         c, sn = np.cos(th), np.sin(th)
         seg = self.segment(s)
@@ -125,8 +126,29 @@ class FlexTooth:
         )
         return np.stack([x, y], axis=-1), np.stack([c, sn], axis=-1)
 
+    def _checked_s(self, s: ArrayLike) -> NDArray[np.float64]:
+        """``s`` as a float array inside the flank [0, l3] (to rounding), else a ParameterError."""
+        try:
+            arr = np.asarray(s, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            raise ParameterError("FlexTooth.points(s)", s, "flank arc lengths: finite numbers in [0, l3] mm") from None
+        l3 = self.geometry.l3
+        tol = 1e-9 * l3
+        if arr.size:
+            bad = ~np.isfinite(arr) | (arr < -tol) | (arr > l3 + tol)
+            if bad.any():
+                v = float(arr[bad].flat[0])
+                raise ParameterError(
+                    "FlexTooth.points(s)", v, f"flank arc lengths: finite numbers in [0, l3 = {l3:.6g}] mm"
+                )
+        return arr
+
     def sample(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """``n`` flank samples uniform in s, breakpoints B and C included: (s, xy, normals)."""
+        """``n`` flank samples uniform in s, breakpoints B and C included: (s, xy, normals).
+
+        ``n`` is a whole number in [2, :data:`~swgcad.params.MAX_FLANK_SAMPLES`].
+        """
+        n = whole_number(n, "FlexTooth.sample(n)", 2, MAX_FLANK_SAMPLES)
         g = self.geometry
         s = np.unique(np.concatenate([np.linspace(0.0, g.l3, n), [g.l1, g.l2]]))
         xy, nn = self.points(s)
@@ -190,6 +212,8 @@ class FlexTooth:
 
     def outline_points(self, n_flank: int = 200, n_arc: int = 16) -> NDArray[np.float64]:
         """Sampled closed outline of one pitch in S1, (M, 2) mm, same order as :meth:`outline`."""
+        n_flank = whole_number(n_flank, "FlexTooth.outline_points(n_flank)", 2, MAX_FLANK_SAMPLES)
+        n_arc = whole_number(n_arc, "FlexTooth.outline_points(n_arc)", 1, MAX_FLANK_SAMPLES)
         return np.concatenate(
             [sample_segment(s, n_flank if s.label in SEGMENT_NAMES else n_arc) for s in self.outline()]
         )
@@ -198,7 +222,14 @@ class FlexTooth:
         """The undeformed flexspline outline for all z teeth about the gear centre, (M, 2) mm.
 
         S2-style convention of SPEC.md §2: +Y on the axis of tooth 0, angles clockwise.
+        At most :data:`~swgcad.params.MAX_RING_SAMPLES` points in all.
         """
+        n_flank = whole_number(n_flank, "FlexTooth.ring_points(n_flank)", 2, MAX_FLANK_SAMPLES)
+        n_arc = whole_number(n_arc, "FlexTooth.ring_points(n_arc)", 1, MAX_FLANK_SAMPLES)
+        total = self.z * (2 * n_flank + 3 * n_arc)
+        if total > MAX_RING_SAMPLES:
+            raise ParameterError("FlexTooth.ring_points(n_flank)", n_flank, f"z * (2 n_flank + 3 n_arc) <= {MAX_RING_SAMPLES} ring points "
+                                 f"(here {self.z} * (2 * {n_flank} + 3 * {n_arc}) = {total})")  # fmt: skip
         one = self.outline_points(n_flank, n_arc)
         return np.concatenate([place_on_ring(one, -2 * math.pi * j / self.z, self.r_m) for j in range(self.z)])
 

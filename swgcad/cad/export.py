@@ -13,11 +13,20 @@ from typing import Any
 import numpy as np
 
 from .._io import write_atomic
-from ..errors import CadBuildError
+from ..errors import CadBuildError, ParameterError
+from ..params import real_number
 from ..profile import Arc
 from .parts import Parts, fs_outline
 
-__all__ = ["write_step", "write_stl", "write_dxf", "write_svg", "write_assembly_step", "export_all"]
+__all__ = ["write_step", "write_stl", "write_dxf", "write_svg", "write_assembly_step", "export_all", "FORMATS"]
+
+FORMATS = ("step", "stl", "dxf", "svg")
+CHORD_MM_RANGE = (1e-5, 1.0)
+"""Chord tolerances accepted by the mesh and drawing writers, mm (0.01 µm to 1 mm)."""
+
+
+def _chord(chord_mm: float, where: str = "chord_mm") -> float:
+    return real_number(chord_mm, where, *CHORD_MM_RANGE)
 
 
 def write_step(shape, path: str | Path) -> Path:
@@ -37,6 +46,8 @@ def write_assembly_step(assembly, path: str | Path) -> Path:
 
 def write_stl(shape, path: str | Path, chord_mm: float = 1e-3, angular: float = 0.2) -> Path:
     """Binary STL of any solid by the kernel's mesher, absolute chord tolerance (mm)."""
+    chord_mm = _chord(chord_mm)
+    angular = real_number(angular, "angular", 1e-4, 1.0)
 
     def w(tmp: Path) -> None:
         if not shape.exportStl(str(tmp), tolerance=chord_mm, angularTolerance=angular, ascii=False, relative=False):
@@ -87,6 +98,8 @@ def write_prism_stl(profile: tuple[list, list[list]], height: float, path: str |
     import manifold3d as mf
     import trimesh
 
+    chord_mm = _chord(chord_mm)
+    height = real_number(height, "height", 0.0, 1e6, lo_open=True)
     outer, holes = profile
     # A chord polygon is inscribed: it loses ~(2/3)·chord·perimeter of area, 0.2 % on the thin
     # CS ring at 1 µm.  Sampling at a quarter of the tolerance keeps the chord error within it
@@ -133,7 +146,8 @@ def write_dxf(parts: Parts, path: str | Path, cs_as: str = "spline", polyline_to
     import ezdxf
 
     if cs_as not in ("spline", "polyline"):
-        raise CadBuildError(f"DXF: cs_as must be 'spline' or 'polyline', not {cs_as!r}")
+        raise ParameterError("cs_as", cs_as, "'spline' or 'polyline'")
+    polyline_tol_mm = _chord(polyline_tol_mm, "polyline_tol_mm")
     d = parts.design
     doc = ezdxf.new("R2010", setup=True)
     doc.units = ezdxf.units.MM
@@ -191,6 +205,7 @@ def write_svg(parts: Parts, path: str | Path, chord_mm: float = 2e-3) -> list[Pa
     drawing shows anyway."""
     from ..plots import plot_drawing, save_figure
 
+    chord_mm = _chord(chord_mm)
     loops = {name: [_discretise(parts.profiles[name][0], chord_mm)] + [_discretise(h, chord_mm) for h in parts.profiles[name][1]]
              for name in ("flexspline", "circular spline", "wave generator")}  # fmt: skip
     d = parts.design
@@ -261,12 +276,24 @@ def write_render(parts: Parts, path: str | Path, psi_deg: float = 0.0, chord_mm:
 
 def export_all(parts: Parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
                psi_deg: float = 0.0, cs_as: str = "spline") -> dict[str, Any]:  # fmt: skip
-    """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV."""
+    """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV.
+
+    ``formats`` ⊆ :data:`FORMATS`, not empty; ``chord_mm`` in :data:`CHORD_MM_RANGE`; ``psi_deg``
+    in [−360, 360].  All are checked before anything is written.
+    """
     import time
 
     from ..export import write_csv
     from ..params import save_design
 
+    if isinstance(formats, str) or not formats or any(f not in FORMATS for f in formats):
+        raise ParameterError("formats", formats, "a non-empty tuple of " + ", ".join(FORMATS))
+    chord_mm = _chord(chord_mm)
+    psi_deg = real_number(psi_deg, "psi_deg", -360.0, 360.0)
+    if cs_as not in ("spline", "polyline"):
+        raise ParameterError("cs_as", cs_as, "'spline' or 'polyline'")
+    if not isinstance(parts, Parts):
+        raise ParameterError("parts", parts, "the Parts of swgcad.build")
     out = Path(out)
     written: dict[str, Any] = {"files": [], "timings_s": {}}
     named = {"flexspline": parts.fs, "circular_spline": parts.cs, "wave_generator": parts.wg}

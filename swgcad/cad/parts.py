@@ -9,7 +9,9 @@ Kernel code lives here only.  Every solid is checked with ``isValid()``; a kerne
 from __future__ import annotations
 
 import math
+import numbers
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import CadBuildError, ParameterError
-from ..params import Design
+from ..params import Design, real_number
 from ..profile import Arc, Line, Segment, flex_tooth, place_on_ring
 
 __all__ = ["Parts", "build", "fs_outline", "outline_area", "CS_FIT_TOL_MM"]
@@ -125,9 +127,6 @@ boss radius = 0.3·bore radius with a bore of half of it and a height of 4 diaph
 def _cup(design: Design, ring, bore: float, cup: dict[str, float]):
     """Toothed ring on the open end of a thin wall, closed by a diaphragm with a boss."""
     cq = _cq()
-    unknown = sorted(set(cup) - set(CUP_DEFAULTS))
-    if unknown:
-        raise ParameterError(f"cup.{unknown[0]}", cup[unknown[0]], "one of " + ", ".join(CUP_DEFAULTS))
     c = {**CUP_DEFAULTS, **cup}
     t = design.gear.rim_mm
     b = design.gear.face_width_mm
@@ -292,20 +291,73 @@ def _ring_copies(edges, z: int):
     return out
 
 
+def _checked_keywords(design: Design, bore_diameter_mm, outer_diameter_mm, bearing_mm, shaft_diameter_mm, bolt_holes,
+                      variant, cup, progress) -> tuple[Any, dict[str, float]]:  # fmt: skip
+    """Every keyword of :func:`build` checked before the kernel is touched: finite, in range,
+    of the right type; a ParameterError names the keyword, the value and what is allowed."""
+    if not isinstance(design, Design):
+        raise ParameterError("design", design, "a swgcad Design")
+    if not isinstance(variant, str) or variant not in ("ring", "cup"):
+        raise ParameterError("variant", variant, "'ring' or 'cup'")
+    if progress is not None and not callable(progress):
+        raise ParameterError("progress", progress, "None or a callable progress(stage: str, fraction: float)")
+    r_bore = design.r_m - design.gear.rim_mm / 2  # the rim's inside: every diameter is bounded by the gear
+    top = 100.0 * design.gear.r2  # a generous ceiling for the outer diameter
+    if bore_diameter_mm is not None:
+        real_number(bore_diameter_mm, "bore_diameter_mm", 0.0, 2 * r_bore + 2e-9, lo_open=True)
+    if outer_diameter_mm is not None:
+        real_number(outer_diameter_mm, "outer_diameter_mm", 0.0, 2 * top, lo_open=True)
+    if bearing_mm is not None:
+        real_number(bearing_mm, "bearing_mm", 0.0, 0.5 * r_bore, lo_open=True)
+    if shaft_diameter_mm is not None:
+        real_number(shaft_diameter_mm, "shaft_diameter_mm", 0.0, 2 * r_bore, lo_open=True)
+    bolts = None
+    if bolt_holes is not None:
+        allowed = "(count, diameter mm, pitch-circle diameter mm): a whole count >= 1 and two finite numbers > 0"
+        if isinstance(bolt_holes, (str, bytes)) or not isinstance(bolt_holes, (tuple, list)) or len(bolt_holes) != 3:
+            raise ParameterError("bolt_holes", bolt_holes, allowed)
+        n_b, d_b, pcd = bolt_holes
+        if isinstance(n_b, bool) or not isinstance(n_b, numbers.Integral) or not 1 <= n_b <= 1000:
+            raise ParameterError("bolt_holes", bolt_holes, allowed + "; the count in [1, 1000]")
+        d_b = real_number(d_b, "bolt_holes[1] (diameter_mm)", 0.0, 2 * top, lo_open=True)
+        pcd = real_number(pcd, "bolt_holes[2] (pitch-circle diameter_mm)", 0.0, 2 * top, lo_open=True)
+        bolts = (int(n_b), d_b, pcd)
+    cup_checked: dict[str, float] = {}
+    if cup is not None:
+        if not isinstance(cup, dict):
+            raise ParameterError("cup", cup, "a dict of " + ", ".join(CUP_DEFAULTS))
+        for k, v in cup.items():
+            if k not in CUP_DEFAULTS:
+                raise ParameterError(f"cup.{k}", v, "one of " + ", ".join(CUP_DEFAULTS))
+            cup_checked[k] = real_number(v, f"cup.{k}", 0.0, 100.0, lo_open=True)
+    return bolts, cup_checked
+
+
 def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, outer_diameter_mm: float | None = None,
           bearing_mm: float | None = None, shaft_diameter_mm: float | None = None,
           bolt_holes: tuple[int, float, float] | None = None, variant: str = "ring",
-          cup: dict[str, float] | None = None) -> Parts:  # fmt: skip
+          cup: dict[str, float] | None = None,
+          progress: Callable[[str, float], None] | None = None) -> Parts:  # fmt: skip
     """Build the flexspline, the circular spline and the wave-generator cam of ``design``.
 
     Defaults: FS bore = the rim's inside (r_m − t/2); CS outer diameter = 2·(1.1·r2 + 3m);
-    WG cam = the FS bore less a bearing section of 0.08·r_m, with a shaft bore of 0.3·r_m.
+    WG cam = the FS bore less a bearing section of 0.08·r_m (``bearing_mm`` in (0, r_bore/2]),
+    with a shaft bore of 0.3·r_m.
     ``bolt_holes`` = (count, diameter mm, pitch-circle diameter mm) through the CS.
     ``variant`` = ``ring`` or ``cup`` (toothed rim at the open end of a thin cylindrical wall,
     diaphragm and boss; ``cup`` overrides any of :data:`CUP_DEFAULTS`' keys).
+    ``progress(stage, fraction)``, if given, is called as each stage starts (fraction of the
+    build in [0, 1], from the time each stage took at z1 = 400, ending with ``("done", 1.0)``):
+    a large gear takes minutes (85 s at z1 = 889).
+    Every keyword is checked first: a bad one is a ParameterError naming it.
     """
-    if variant not in ("ring", "cup"):
-        raise ParameterError("variant", variant, "'ring' or 'cup'")
+    bolt_holes, cup = _checked_keywords(design, bore_diameter_mm, outer_diameter_mm, bearing_mm, shaft_diameter_mm,
+                                        bolt_holes, variant, cup, progress)  # fmt: skip
+
+    def report_progress(stage: str, fraction: float) -> None:
+        if progress is not None:
+            progress(stage, fraction)
+
     from ..conjugate import solve
 
     t0 = time.perf_counter()
@@ -315,17 +367,20 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
     bore = design.r_m - rim / 2 if bore_diameter_mm is None else bore_diameter_mm / 2
     if not 0 < bore < design.r_m - rim / 2 + 1e-9:
         raise ParameterError("bore_diameter_mm", bore_diameter_mm, f"in (0, {2 * (design.r_m - rim / 2):.4f}] mm")
+    report_progress("flexspline", 0.0)
     fs_segs = fs_outline(design)
     profiles: dict[str, Any] = {}
     fs = _extrude(_edges(fs_segs), [_circle_edges(bore)], b, "flexspline", profiles)
     t_fs = time.perf_counter() - t0
 
+    report_progress("circular spline: conjugate solve", 0.65)
     cs_res = solve(design) if cs is None else cs
     od = _cs_defaults(design)["outer_diameter_mm"] if outer_diameter_mm is None else outer_diameter_mm
     if not od / 2 > cs_res.r_root + 0.5 * g.module_mm:
         raise ParameterError(
             "outer_diameter_mm", od, f"more than 2·(r_f2 + 0.5m) = {2 * (cs_res.r_root + 0.5 * g.module_mm):.4f} mm"
         )
+    report_progress("circular spline: flank B-spline", 0.66)
     pitch_edges, flank_edge = cs_pitch_edges(design, cs_res)
     dev = flank_deviation(flank_edge, cs_res.flank)
     if dev > 5e-4:
@@ -355,6 +410,7 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
                     )
                 ]
             )
+    report_progress("circular spline: solid", 0.67)
     cs_solid = _extrude(_circle_edges(od / 2), holes, b, "circular spline", profiles)
     t_cs = time.perf_counter() - t0 - t_fs
 
@@ -363,6 +419,7 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
     bearing = 0.08 * design.r_m if bearing_mm is None else bearing_mm
     shaft = 0.3 * design.r_m if shaft_diameter_mm is None else shaft_diameter_mm / 2
     cq = _cq()
+    report_progress("wave generator", 0.91)
     pts = cam_outline_points(design, bearing)
     if np.min(np.hypot(pts[:, 0], pts[:, 1])) <= shaft + 0.5:
         raise ParameterError("shaft_diameter_mm", shaft_diameter_mm, "smaller than the cam (leave 0.5 mm of wall)")
@@ -374,7 +431,9 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
 
     report_cup = {}
     if variant == "cup":
+        report_progress("cup flexspline", 0.93)
         fs, report_cup = _cup(design, fs, bore, cup or {})
+    report_progress("volumes", 0.95)
     fs_area = outline_area(fs_segs) - math.pi * bore**2
     report = {
         "fs_outline_area_mm2": fs_area,
@@ -395,4 +454,5 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
         "build_cs_s": t_cs,
         "valid": True,
     }
+    report_progress("done", 1.0)
     return Parts(design, fs, cs_solid, wg, flank_edge, dev, report, profiles)
