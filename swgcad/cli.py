@@ -147,8 +147,18 @@ def _design_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="DIR", default=None, help="output directory (default: out/<design name>)")
 
 
+def _load_file(path: str, flag: str) -> Design:
+    """``load_design``, its file errors naming the flag the path came from."""
+    try:
+        return load_design(path)
+    except ParameterError as err:
+        if err.field != "params file":
+            raise
+        raise ParameterError(f"{flag} file", err.value, err.allowed) from err.__cause__
+
+
 def _load(args: argparse.Namespace) -> Design:
-    return preset(args.preset) if args.preset else load_design(args.params)
+    return preset(args.preset) if args.preset else _load_file(args.params, "--params")
 
 
 def _out_dir(args: argparse.Namespace, design: Design) -> Path:
@@ -274,7 +284,7 @@ def _cell(v) -> str:
 def _load_other(ref: str) -> Design:
     if ref in PRESETS:
         return preset(ref)
-    return load_design(ref)
+    return _load_file(ref, "--compare")
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
