@@ -12,19 +12,22 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .backlash import Backlash, backlash
-from .conjugate import CircularSpline, cs_radii, max_covering_depth, solve
+from .backlash import Backlash, backlash, check_count
+from .clearance import clearance_detail, tooth_clearance
+from .conjugate import CircularSpline, cs_radii, solve
 from .cs import CsCurve, cs_curve
 from .kinematics import kinematics
 from .params import Design
 from .profile import flex_tooth
 from .report import second_conjugate_gap
+from .tolerances import CLEAR_TOL_M, tolerances
 
 __all__ = ["effective_height", "ToothFigures", "tooth_figures", "Trajectory", "trajectory", "MeshAnalysis",
            "analyze"]  # fmt: skip
 
-CLEAR_TOL_MM = 2e-5
-"""Overlap below this (0.02 µm) is solver resolution, not interference (SPEC §7: ±0.02 µm)."""
+CLEAR_TOL_MM = CLEAR_TOL_M * 0.35
+"""ε at the paper's m = 0.35 (0.021 µm), kept for old callers: the verdicts use
+:func:`swgcad.tolerances.tolerances` of the design, ε = CLEAR_TOL_M·m."""
 
 
 def effective_height(design: Design) -> float:
@@ -80,34 +83,43 @@ class Trajectory:
     """The FS tooth relative to the CS over a WG revolution (seed §3.2), in S2.
 
     phi1 : (P,) rad; tip, pitch_point : (P, 2) tooth-tip centre and pitch point of the tooth, mm
-    max_overlap_mm : largest depth of a CS outline point inside the tooth over all poses (≤ 0 clear)
-    worst_phi1 : pose of that overlap, rad
+    clearance : (P,) the one signed clearance of the whole tooth at each pose, mm
+    max_overlap_mm : largest penetration over all poses, −min(clearance) (≤ 0 clear), mm
+    worst_phi1 : pose of the smallest clearance, rad; worst_point : where it is attained (S2)
+    tol_mm : ε of the verdict (6e-5·m)
     """
 
     phi1: NDArray[np.float64]
     tip: NDArray[np.float64]
     pitch_point: NDArray[np.float64]
+    clearance: NDArray[np.float64]
     max_overlap_mm: float
+    worst_phi1: float
     worst_point: NDArray[np.float64]
+    tol_mm: float
 
     @property
     def clear(self) -> bool:
-        return self.max_overlap_mm <= CLEAR_TOL_MM
+        return self.max_overlap_mm <= self.tol_mm
 
 
 def trajectory(design: Design, cs: CsCurve, n: int = 721) -> Trajectory:
     """Trajectory of tooth points over φ1 ∈ [−π/2, π/2] (every tooth follows it once per half WG
-    turn) and a geometric check that no point of the CS outline is ever inside the posed tooth
-    (a dense pose scan, independent of the clearance computation)."""
+    turn) and the clearance of the whole tooth on that uniform pose scan: independent of the
+    engagement window, of the backlash grid and of its refinement."""
+    n = check_count("n", n, 21, 100_001)
     kin, tooth = kinematics(design), flex_tooth(design)
+    tol = tolerances(design)
     g = tooth.geometry
     phi1 = np.linspace(-math.pi / 2, math.pi / 2, n)
     pts = np.array([[0.0, g.A[1]], [0.0, g.y_p]])
     Q = kin.transform(phi1[:, None], pts[None])
-    outline = cs.outline()
-    depth = max_covering_depth(kin, tooth, outline, -math.pi / 2, math.pi / 2, n_grid=3000)
-    k = int(np.argmax(depth))
-    return Trajectory(phi1, Q[:, 0], Q[:, 1], float(depth[k]), outline[k])
+    c = tooth_clearance(kin, tooth, cs, phi1, tol)
+    k = int(np.argmin(c))
+    # the worst pose's feature: the right flank at ±φ1, whichever is lower
+    det = min((clearance_detail(kin, tooth, cs, s * float(phi1[k]), tol) for s in (1.0, -1.0)),
+              key=lambda dd: dd.clearance_um)  # fmt: skip
+    return Trajectory(phi1, Q[:, 0], Q[:, 1], c, float(-c[k]), float(phi1[k]), np.asarray(det.point_s2), tol.clear_mm)
 
 
 @dataclass(frozen=True)
@@ -126,8 +138,8 @@ class MeshAnalysis:
     def summary(self) -> dict[str, Any]:
         """The scalar results, µm / mm / deg / arcsec as named."""
         b = self.backlash
-        inter = b.interference(CLEAR_TOL_MM)
-        contact = b.phi1[b.j_right <= 1e-4]  # within 0.1 µm: the contact zone of the right flank
+        inter = b.interference()
+        contact = b.phi1[b.j_right <= b.tol.contact_mm]  # the contact zone of the right flank
         return {
             "cs_definition": self.settings["cs_definition"],
             "j_min_um": b.j_min * 1e3,
@@ -135,7 +147,7 @@ class MeshAnalysis:
             "j_min_right_um": float(b.J_right.min() * 1e3),
             "j_min_left_um": float(b.J_left.min() * 1e3),
             "flank_clearance_min_um": float(b.j_right.min() * 1e3),
-            "g2_um": self.g2_mm * 1e3,
+            "g2_um": self.g2_mm * 1e3 if math.isfinite(self.g2_mm) else None,  # None: no branch II
             "lost_motion_min_arcsec": float(b.lost_motion_arcsec.min()),
             "lost_motion_max_arcsec": float(b.lost_motion_arcsec.max()),
             "effective_height_mm": self.figures.effective_height_mm,
@@ -151,12 +163,15 @@ class MeshAnalysis:
             "radial_clearance_mm": self.figures.radial_clearance_mm,
             "trajectory_clear": self.trajectory.clear,
             "trajectory_max_overlap_um": self.trajectory.max_overlap_mm * 1e3,
+            "clear_tol_um": b.tol.clear_mm * 1e3,
+            "worst_clearance": b.worst,
             "interference": inter,
         }
 
 
 def analyze(design: Design, *, n_psi: int = 360) -> MeshAnalysis:
     """Full meshing analysis of ``design`` against the CS its ``analysis`` settings name."""
+    n_psi = check_count("n_psi", n_psi, 8, 100_000)
     cs = cs_curve(design)
     b = backlash(design, cs=cs, n_psi=n_psi)
     # g2: branch II of the FS as it moves (evaluation kinematics) against the measured CS

@@ -17,18 +17,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .backlash import backlash, engagement_window, tooth_angles
+from .backlash import check_count, engagement_window, tooth_angles
+from .clearance import tooth_clearance
 from .cs import CsCurve, cs_curve
 from .kinematics import kinematics
 from .params import Design
 from .profile import flex_tooth, sample_segment
+from .tolerances import AREA_TOL_M2, CLEAR_TOL_M, tolerances
 
 __all__ = ["CheckResult", "check_design", "check_design_3d", "check_coning", "check_files", "tooth_polygon", "cs_patch", "simplify"]
 
 _SCALE = 1000.0  # µm inside Clipper: its 8 decimals are then 1e-11 mm
-AREA_TOL_MM2 = 1e-7
-"""Overlap of one tooth below this area is discretisation (0.1 µm deep over 1.5 mm of flank):
-the polygons' chord errors are ≤ 0.05 µm and the envelope is exact to ±0.02 µm."""
+AREA_TOL_MM2 = AREA_TOL_M2 * 0.35**2
+"""The area tolerance at the paper's m = 0.35 (0.1 µm²), kept for old callers; the check uses
+AREA_TOL_M2·m² of the design (:mod:`swgcad.tolerances`)."""
 
 
 def tooth_polygon(design: Design, n_flank: int = 200) -> NDArray[np.float64]:
@@ -84,7 +86,13 @@ def cs_patch(
 
 @dataclass(frozen=True)
 class CheckResult:
-    """Per WG angle: overlap area (mm²) and volume (mm³), teeth involved, min clearance (mm)."""
+    """Per WG angle: overlap area (mm²) and volume (mm³) of the booleans, teeth involved, and
+    the smallest signed clearance (mm, :mod:`swgcad.clearance`) of the engaged teeth.
+
+    The verdict is interference when either the booleans overlap by more than the area
+    tolerance (AREA_TOL_M2·m² per tooth) or the clearance is below −ε (CLEAR_TOL_M·m); the
+    tests hold the two to agree, so either alone would give the same verdict.
+    """
 
     psi: NDArray[np.float64]
     overlap_area_mm2: NDArray[np.float64]
@@ -96,22 +104,34 @@ class CheckResult:
 
     @property
     def interferes(self) -> bool:
-        return any(self.teeth)
+        tol = self.settings.get("clear_tol_mm")
+        deep = tol is not None and bool(np.any(self.min_clearance_mm < -tol))
+        return any(self.teeth) or deep
 
     def worst(self) -> dict[str, Any]:
         i = int(np.argmax(self.overlap_area_mm2))
+        if not self.overlap_area_mm2[i] > 0 and np.all(np.isfinite(self.min_clearance_mm)):
+            i = int(np.argmin(self.min_clearance_mm))
         return {"psi_deg": math.degrees(self.psi[i]), "overlap_area_mm2": float(self.overlap_area_mm2[i]),
                 "overlap_volume_mm3": float(self.overlap_volume_mm3[i]), "teeth": self.teeth[i],
-                "min_clearance_um": float(self.min_clearance_mm[i] * 1e3)}  # fmt: skip
+                "min_clearance_um": float(self.min_clearance_mm[i] * 1e3),
+                "depth_um": float(max(0.0, -self.min_clearance_mm[i]) * 1e3)}  # fmt: skip
 
 
 def check_design(design: Design, *, n_psi: int = 360, cs: CsCurve | None = None, n_flank: int = 200,
                  window_only: bool = True) -> CheckResult:  # fmt: skip
-    """2-D booleans of every engaged tooth against the CS at ``n_psi`` WG angles over a revolution."""
+    """2-D booleans of every engaged tooth against the CS at ``n_psi`` WG angles over a
+    revolution; the depth of each is the one signed clearance at the same pose."""
     import manifold3d as mf
 
+    from .params import check_pose_budget
+
+    n_psi = check_count("n_psi", n_psi, 8, 100_000)
+    n_flank = check_count("n_flank", n_flank, 10, 10_000)
+    check_pose_budget(n_psi, design.gear.z_flex)
     cs = cs_curve(design) if cs is None else cs
     kin, tooth = kinematics(design), flex_tooth(design)
+    tol = tolerances(design)
     lo, hi = engagement_window(kin, tooth, cs.r_tip)
     patch = mf.CrossSection([cs_patch(cs) * _SCALE], mf.FillRule.Positive)
     poly = tooth_polygon(design, n_flank)
@@ -126,39 +146,51 @@ def check_design(design: Design, *, n_psi: int = 360, cs: CsCurve | None = None,
     area = np.empty(len(uniq))
     for i, q in enumerate(P):
         area[i] = (mf.CrossSection([q * _SCALE], mf.FillRule.Positive) ^ patch).area() / _SCALE**2
+    clear = tooth_clearance(kin, tooth, cs, phi1, tol) if len(uniq) else np.empty(0)
     per = np.zeros(phi.shape)
     per[inside] = area[inv]
+    cl = np.full(phi.shape, np.inf)
+    cl[inside] = clear[inv]
     b = design.gear.face_width_mm
-    teeth = [list(map(int, np.nonzero(per[w] > AREA_TOL_MM2)[0])) for w in range(n_psi)]
-    bl = backlash(design, cs=cs, n_psi=n_psi)
-    settings = {**cs.settings, "n_psi": n_psi, "n_flank": n_flank, "area_tol_mm2": AREA_TOL_MM2,
-                "engagement_window_deg": [math.degrees(lo), math.degrees(hi)], "method": "manifold3d CrossSection"}  # fmt: skip
-    tot = np.where(per > AREA_TOL_MM2, per, 0.0).sum(axis=1)
-    return CheckResult(psi, tot, tot * b, teeth, bl.J, int(len(uniq)), settings)
+    teeth = [list(map(int, np.nonzero((per[w] > tol.area_mm2) | (cl[w] < -tol.clear_mm))[0])) for w in range(n_psi)]
+    settings = {**cs.settings, "n_psi": n_psi, "n_flank": n_flank, "area_tol_mm2": tol.area_mm2,
+                "clear_tol_mm": tol.clear_mm, "clear_tol_m": CLEAR_TOL_M,
+                "engagement_window_deg": [math.degrees(lo), math.degrees(hi)], "method": "manifold3d CrossSection",
+                "depth": "the signed clearance of swgcad.clearance at each tooth position"}  # fmt: skip
+    tot = np.where(per > tol.area_mm2, per, 0.0).sum(axis=1)
+    return CheckResult(psi, tot, tot * b, teeth, cl.min(axis=1), int(len(uniq)), settings)
+
+
+def _erosion_depth(a, b, tol_mm: float) -> float:
+    """Largest δ for which ``a`` still meets ``b`` eroded by δ (Clipper offsets), mm."""
+    import manifold3d as mf
+
+    lo, hi = 0.0, 0.05
+    while (a ^ b.offset(-hi * _SCALE, mf.JoinType.Round)).area() > 0:
+        hi *= 2
+        if hi > 5:
+            return hi
+    while hi - lo > tol_mm:
+        mid = 0.5 * (lo + hi)
+        if (a ^ b.offset(-mid * _SCALE, mf.JoinType.Round)).area() > 0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 def overlap_depth(tooth_poly: NDArray[np.float64], patch: NDArray[np.float64], tol_mm: float = 2e-6) -> float:
-    """How deep (mm) the tooth reaches into the CS, from booleans alone: the largest δ for which
-    the tooth still meets the CS shrunk by δ (Clipper offset), by bisection to ``tol_mm``.
-    0 if they do not overlap."""
+    """How deep (mm) tooth and CS overlap, from booleans alone: the larger of the deepest tooth
+    point in the CS (the CS eroded until the tooth no longer meets it) and the deepest CS point
+    in the tooth (the tooth eroded), each by bisection to ``tol_mm``; 0 if they do not overlap.
+    The booleans' counterpart of −c of :mod:`swgcad.clearance`."""
     import manifold3d as mf
 
     t = mf.CrossSection([tooth_poly * _SCALE], mf.FillRule.Positive)
     c = mf.CrossSection([patch * _SCALE], mf.FillRule.Positive)
     if (t ^ c).area() <= 0:
         return 0.0
-    lo, hi = 0.0, 0.05
-    while (t ^ c.offset(-hi * _SCALE, mf.JoinType.Round)).area() > 0:
-        hi *= 2
-        if hi > 5:
-            return hi
-    while hi - lo > tol_mm:
-        mid = 0.5 * (lo + hi)
-        if (t ^ c.offset(-mid * _SCALE, mf.JoinType.Round)).area() > 0:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return max(_erosion_depth(t, c, tol_mm), _erosion_depth(c, t, tol_mm))
 
 
 def worst_tooth_pose(design: Design, result: CheckResult, cs: CsCurve | None = None):
@@ -180,9 +212,12 @@ def worst_tooth_pose(design: Design, result: CheckResult, cs: CsCurve | None = N
     return q, patch, k, math.degrees(result.psi[i]), overlap
 
 
-AREA_TOL_3D_MM2 = 3e-5
-"""Per-tooth overlap (area equivalent) below this is the 3-D check's discretisation: the CS patch
-simplified to 0.02 µm, i.e. 0.02 µm deep over 1.5 mm of flank."""
+AREA_TOL_3D_M2 = 2.45e-4
+"""Per-tooth overlap (area equivalent, × m²) below this is the 3-D check's discretisation: the CS
+patch simplified to SIMPLIFY_3D_M·m, i.e. that deep over 4·m of flank (3e-5 mm² at m = 0.35)."""
+SIMPLIFY_3D_M = 5.7e-5
+"""Douglas–Peucker tolerance of the 3-D check's CS patch, × m (0.02 µm at m = 0.35)."""
+AREA_TOL_3D_MM2 = AREA_TOL_3D_M2 * 0.35**2  # at the paper's module, for old callers
 
 
 def check_design_3d(design: Design, *, n_psi: int = 36, cs: CsCurve | None = None, n_flank: int = 60) -> CheckResult:
@@ -192,33 +227,40 @@ def check_design_3d(design: Design, *, n_psi: int = 36, cs: CsCurve | None = Non
     parts."""
     import manifold3d as mf
 
+    n_psi = check_count("n_psi", n_psi, 1, 10_000)
+    n_flank = check_count("n_flank", n_flank, 10, 10_000)
     cs = cs_curve(design) if cs is None else cs
     kin, tooth = kinematics(design), flex_tooth(design)
+    tol = tolerances(design)
+    m = design.m
+    area_tol = AREA_TOL_3D_M2 * m * m
     lo, hi = engagement_window(kin, tooth, cs.r_tip)
     b = design.gear.face_width_mm * _SCALE
-    # 3-D booleans cost with the vertex count: the CS patch is simplified to 0.02 µm and the
-    # tooth sampled more coarsely (60 per flank segment, chord error below 0.5 µm)
-    patch = mf.CrossSection([cs_patch(cs, tol=2e-5) * _SCALE], mf.FillRule.Positive).extrude(b)
+    # 3-D booleans cost with the vertex count: the CS patch is simplified to 5.7e-5·m and the
+    # tooth sampled more coarsely (60 per flank segment, chord error below 1.5e-3·m)
+    patch = mf.CrossSection([cs_patch(cs, tol=SIMPLIFY_3D_M * m) * _SCALE], mf.FillRule.Positive).extrude(b)
     poly = tooth_polygon(design, n_flank)
     psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
     phi = tooth_angles(kin.z1, kin.z2, psi)
     phi_lo, phi_hi = (float(v) for v in kin.phi(np.array([lo, hi])))
     vol = np.zeros(phi.shape)
+    cl = np.full(phi.shape, np.inf)
     teeth = []
+    fw = design.gear.face_width_mm
     for w in range(n_psi):
         ks = np.nonzero((phi[w] >= phi_lo) & (phi[w] <= phi_hi))[0]
-        P = kin.transform(kin.phi1_of_phi(phi[w, ks])[:, None], poly[None])
+        phi1 = kin.phi1_of_phi(phi[w, ks])
+        P = kin.transform(phi1[:, None], poly[None])
         for k, q in zip(ks, P):
-            m = mf.CrossSection([q * _SCALE], mf.FillRule.Positive).extrude(b) ^ patch
-            vol[w, k] = m.volume() / _SCALE**3
-        teeth.append(list(map(int, np.nonzero(vol[w] > AREA_TOL_3D_MM2 * design.gear.face_width_mm)[0])))
-    tot = np.where(vol > AREA_TOL_3D_MM2 * design.gear.face_width_mm, vol, 0.0).sum(axis=1)
-    bl = backlash(design, cs=cs, n_psi=n_psi)
+            body = mf.CrossSection([q * _SCALE], mf.FillRule.Positive).extrude(b) ^ patch
+            vol[w, k] = body.volume() / _SCALE**3
+        if ks.size:
+            cl[w, ks] = tooth_clearance(kin, tooth, cs, phi1, tol)
+        teeth.append(list(map(int, np.nonzero(vol[w] > area_tol * fw)[0])))
+    tot = np.where(vol > area_tol * fw, vol, 0.0).sum(axis=1)
     settings = {**cs.settings, "n_psi": n_psi, "n_flank": n_flank, "method": "manifold3d Manifold (3-D)",
-                "area_tol_mm2": AREA_TOL_3D_MM2}  # fmt: skip
-    return CheckResult(
-        psi, tot / design.gear.face_width_mm, tot, teeth, bl.J, int(sum(len(t) for t in teeth)), settings
-    )
+                "area_tol_mm2": area_tol}  # fmt: skip
+    return CheckResult(psi, tot / fw, tot, teeth, cl.min(axis=1), int(sum(len(t) for t in teeth)), settings)
 
 
 def check_coning(design: Design, *, slices: tuple[float, ...], n_psi: int = 360) -> dict[float, CheckResult]:

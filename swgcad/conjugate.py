@@ -21,6 +21,7 @@ from .errors import ConvergenceError, ParameterError
 from .kinematics import Kinematics, kinematics
 from .params import Design
 from .profile import FlexTooth, flex_tooth
+from .tolerances import BOUNDARY_TOL_M
 
 __all__ = ["ROOT_TOL_RAD", "BOUNDARY_TOL_MM", "covering_depth", "max_covering_depth", "Roots", "find_roots", "meshing_function", "CircularSpline",
            "ConjugateZone", "solve", "cs_radii"]  # fmt: skip
@@ -28,7 +29,8 @@ __all__ = ["ROOT_TOL_RAD", "BOUNDARY_TOL_MM", "covering_depth", "max_covering_de
 ROOT_TOL_RAD = 1e-12
 """Roots of the meshing equation are refined to this bracket width (SPEC.md §9)."""
 BOUNDARY_TOL_MM = 1e-6
-"""A conjugate point further than this (1 nm) inside the swept region is not on the CS."""
+"""At the paper's m = 0.35, about the module-scaled tolerance
+:data:`swgcad.tolerances.BOUNDARY_TOL_M`·m that the solve uses (kept for old callers)."""
 
 
 def meshing_function(kin: Kinematics, xy: NDArray[np.float64], n: NDArray[np.float64], phi1: NDArray[np.float64]):
@@ -229,14 +231,14 @@ def _corner_trajectories(kin: Kinematics, tooth: FlexTooth, lo: float, hi: float
     return Q.reshape(-1, 2), curves
 
 
-def _on_boundary(roots: Roots, P, in_window, corner_curves: list):
+def _on_boundary(roots: Roots, P, in_window, corner_curves: list, btol: float):
     """Which in-window conjugate points lie on the boundary of the swept region (SPEC.md §5).
 
     At each radius R the right CS flank is the largest polar angle Θ the right FS flank reaches
     over all poses.  That maximum is attained at an envelope point (a root of the meshing
     equation, any branch) or on the trajectory of A, B, C or D.  So the boundary is the
     outermost of every branch curve (split into runs monotone in R) and those trajectories.
-    A point is on it if within BOUNDARY_TOL_MM.
+    A point is on it if within ``btol`` (BOUNDARY_TOL_M·m).
 
     Returns (valid mask over the in-window points, all curves used).
     """
@@ -249,11 +251,12 @@ def _on_boundary(roots: Roots, P, in_window, corner_curves: list):
         for sl in _monotone_pieces(R[idx], gap):
             curves.append((R[idx][sl], T[idx][sl]))
     Rw, Tw = R[in_window], T[in_window]
-    valid = Rw * (_outermost(Rw, curves) - Tw) <= BOUNDARY_TOL_MM
+    valid = Rw * (_outermost(Rw, curves) - Tw) <= btol
     return valid, curves
 
 
-def _corner_fill(Q, curves: list, flank: NDArray[np.float64], r_tip: float, r_root: float) -> NDArray[np.float64]:
+def _corner_fill(Q, curves: list, flank: NDArray[np.float64], r_tip: float, r_root: float,
+                 btol: float) -> NDArray[np.float64]:  # fmt: skip
     """Points of the A/B/C/D trajectories ``Q`` that complete the swept boundary.
 
     Between two branches (at a fold) or below the last conjugate point the boundary is such a
@@ -265,8 +268,8 @@ def _corner_fill(Q, curves: list, flank: NDArray[np.float64], r_tip: float, r_ro
     Rf, Tf = np.hypot(flank[:, 0], flank[:, 1]), np.arctan2(flank[:, 0], flank[:, 1])
     inw = (Rq >= r_tip) & (Rq <= r_root)
     in_range = (Rq >= Rf[0]) & (Rq <= Rf[-1])
-    beyond = Rq * (Tq - np.interp(Rq, Rf, Tf)) > BOUNDARY_TOL_MM
-    outer = Rq * (_outermost(Rq, curves) - Tq) <= BOUNDARY_TOL_MM
+    beyond = Rq * (Tq - np.interp(Rq, Rf, Tf)) > btol
+    outer = Rq * (_outermost(Rq, curves) - Tq) <= btol
     return Q[inw & outer & np.where(in_range, beyond, True)]
 
 
@@ -279,7 +282,7 @@ def _close_to_tip(curves, flank, normals, flank_branch, r_tip: float):
         return flank, normals, flank_branch
     R = np.hypot(flank[:, 0], flank[:, 1])
     T = np.arctan2(flank[:, 0], flank[:, 1])
-    keep = (R > r_tip + 1e-12) & (T < T_tip)  # the new first point replaces anything at or below it
+    keep = (R > r_tip * (1 + 1e-13)) & (T < T_tip)  # the new first point replaces anything at or below it
     p = np.array([[r_tip * math.sin(T_tip), r_tip * math.cos(T_tip)]])
     n0 = normals[keep][:1] if keep.any() else normals[:1]
     b0 = flank_branch[keep][:1] if keep.any() else flank_branch[:1]
@@ -385,7 +388,7 @@ class CircularSpline:
             return np.stack([r * np.sin(a), r * np.cos(a)], axis=-1)
 
         right = self.flank
-        if R[-1] < self.r_root - 1e-12:
+        if R[-1] < self.r_root * (1 - 1e-13):
             top = np.array([[self.r_root * math.sin(th_root), self.r_root * math.cos(th_root)]])
             right = np.concatenate([right, top])
         left = right * np.array([-1.0, 1.0])  # tip → root
@@ -447,18 +450,20 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
         )  # fmt: skip
     P, N = kin.transform(roots.phi1, xy[roots.index], nn[roots.index])
     R = np.hypot(P[:, 0], P[:, 1])
-    in_window = (R >= r_tip - 1e-12) & (R <= r_root + 1e-12)
+    btol = BOUNDARY_TOL_M * design.m
+    eps_r = 1e-13 * r_root  # rounding of a radius, relative to it
+    in_window = (R >= r_tip - eps_r) & (R <= r_root + eps_r)
     valid = in_window.copy()
     n_corner = 4001 if a.n_profile >= 1000 else 1001  # fewer in the optimizer's fast sampling
     corner_q, corner_curves = _corner_trajectories(kin, tooth, grid_lo, grid_hi, n_corner)
-    valid[in_window], curves = _on_boundary(roots, P, in_window, corner_curves)
+    valid[in_window], curves = _on_boundary(roots, P, in_window, corner_curves, btol)
     if not valid.any():
         raise ParameterError(
             "design", design.name, "a tooth that meshes: no conjugate point lies between the CS tip and root circles"
         )
     order = np.argsort(np.hypot(P[valid, 0], P[valid, 1]))
     conj = P[valid][order]
-    corner_pts = _corner_fill(corner_q, curves, conj, r_tip, r_root)
+    corner_pts = _corner_fill(corner_q, curves, conj, r_tip, r_root, btol)
     pts = np.concatenate([conj, corner_pts])
     order2 = np.argsort(np.hypot(pts[:, 0], pts[:, 1]), kind="stable")
     flank = pts[order2]
@@ -488,7 +493,8 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
         "n_profile": int(len(s)),
         "n_phi": a.n_phi,
         "root_tol_rad": ROOT_TOL_RAD,
-        "boundary_tol_mm": BOUNDARY_TOL_MM,
+        "module_mm": design.m,
+        "boundary_tol_mm": btol,
         "pose_window_deg": [math.degrees(grid_lo), math.degrees(grid_hi)],
         "r_m_mm": kin.r_m,
         "u0_mm": kin.u0,

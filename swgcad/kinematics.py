@@ -227,13 +227,23 @@ class Kinematics:
         phi = np.asarray(phi, dtype=float)
         if self.mapping == "classical":
             return phi - (self.u0 / (2 * self.r_m)) * np.sin(2 * phi)
+        if not np.all(np.isfinite(phi)):
+            raise ParameterError("phi", "a non-finite angle", "finite tooth angles (rad)")
         x = phi.copy()
-        for _ in range(50):
+        # Stop on a step at rounding level, relative to the angle (a z1 = 320 gear stalled at
+        # 1.3e-14 rad against an absolute 1e-14), or when the step no longer shrinks: Newton
+        # has then reached the rounding floor of φ(φ1).
+        floor = 4 * np.finfo(float).eps * np.maximum(1.0, np.abs(phi))
+        prev = np.inf
+        for _ in range(60):
             step = (self.phi(x) - phi) / self.dphi(x)
             x = x - step
-            if np.max(np.abs(step), initial=0.0) < 1e-14:
+            big = float(np.max(np.abs(step) - floor, initial=0.0))
+            size = float(np.max(np.abs(step), initial=0.0))
+            if big <= 0 or (size <= 1e-12 and size >= 0.5 * prev):
                 return x
-        raise ConvergenceError("phi1_of_phi: Newton did not converge")  # pragma: no cover
+            prev = size
+        raise ConvergenceError(f"phi1_of_phi: Newton did not converge (last step {size:.3g} rad)")  # pragma: no cover
 
     # ---------------------------------------------------------------- angles and poses
     def rates(self, phi1: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:

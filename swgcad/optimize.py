@@ -127,7 +127,7 @@ class Objective:
         try:
             d = self.space.design(x)
             d = d.with_(**{"analysis.n_profile": self.fast[0], "analysis.n_phi": self.fast[1]})
-            J_mm, cs_top, cs = self._metric(d)
+            J_mm, j_min, tol_mm, cs_top = self._metric(d)
         except SwgcadError as err:
             return Evaluation(PENALTY, math.nan, math.nan, False, str(err))
         h_e = effective_height(d)
@@ -140,8 +140,9 @@ class Objective:
         if not cs_top >= self.min_top_land * m:
             viol += (self.min_top_land * m - (cs_top if math.isfinite(cs_top) else 0.0)) / m
             why.append("CS top land")
-        if self.resolved_metric != "g2" and J_mm < -2e-5:  # interference (0.02 µm resolution)
-            viol += -J_mm * 1e3 / self.j_ref_um
+        # no interference, for every metric: the one signed clearance (swgcad.clearance) against ε
+        if j_min < -tol_mm:
+            viol += -j_min * 1e3 / self.j_ref_um
             why.append("interference")
         if not math.isfinite(J_mm):
             return Evaluation(PENALTY, math.nan, h_e, False, "no clearance found")
@@ -151,7 +152,8 @@ class Objective:
             return Evaluation(10.0 + viol, J_mm * 1e3, h_e, False, ", ".join(why))
         return Evaluation(float(F), J_mm * 1e3, h_e, True)
 
-    def _metric(self, d: Design) -> tuple[float, float, Any]:
+    def _metric(self, d: Design) -> tuple[float, float, float, float]:
+        """(J, j_min, ε, CS top land) in mm: the objective's metric, the constraint's clearance."""
         from .analysis import tooth_figures
         from .backlash import backlash
         from .conjugate import solve
@@ -162,15 +164,13 @@ class Objective:
             cs = solve(d)
             curve = curve_from_solve(cs)
             g2 = second_conjugate_gap(cs, against=curve)
-            return (
-                (g2 if math.isfinite(g2) else 1e-3 * self.j_ref_um * 10),
-                tooth_figures(d, curve).cs_top_land_mm,
-                curve,
-            )
-        curve = cs_curve(d)
-        b = backlash(d, cs=curve, n_psi=90, n_grid=121, n_s=40)
-        J = b.j_min if self.resolved_metric == "j_min" else b.peak
-        return J, tooth_figures(d, curve).cs_top_land_mm, curve
+            J = g2 if math.isfinite(g2) else 1e-3 * self.j_ref_um * 10
+        else:
+            curve = cs_curve(d)
+        b = backlash(d, cs=curve, n_psi=90, n_grid=121)
+        if self.resolved_metric != "g2":
+            J = b.j_min if self.resolved_metric == "j_min" else b.peak
+        return J, b.j_min, b.tol.clear_mm, tooth_figures(d, curve).cs_top_land_mm
 
     def __call__(self, x: NDArray[np.float64]) -> float:
         return self.evaluate(np.asarray(x, dtype=float)).F

@@ -60,6 +60,11 @@ CS_KINDS = ("envelope", "dca")
 # far inside; the bytes quoted are measured peaks.
 MAX_PHI_X_PROFILE = 20_000_000
 """n_phi · n_profile: the meshing-equation grid of the conjugate solve (defaults: 1.7e6)."""
+N_PROFILE_MIN = 300
+"""Fewest flank samples of the conjugate solve.  The envelope CS is the polyline through its
+conjugate points, whose chords cut into the swept region by about 0.0076·m/n_profile…: measured
+−1.5e-4·m at 50 and −5e-5·m at 100–200 samples, −1.4e-5·m at 300, −2.6e-6·m at 1200 (the
+paper designs).  At 300 that is a quarter of the verdict's ε = 6e-5·m (swgcad.tolerances)."""
 MAX_RING_SAMPLES = 20_000_000
 """z_circ · n_profile: the CS ring outline, ~46 bytes each measured, ≤ ~1 GiB (defaults: 1.9e5)."""
 MAX_CHECK_POSES = 2_000_000
@@ -307,7 +312,7 @@ class Analysis:
         _choice(self, "design_shape", WG_SHAPES, optional=True)
         if self.cs_tooth is not None and not isinstance(self.cs_tooth, Tooth):
             raise ParameterError("analysis.cs_tooth", self.cs_tooth, "a Tooth or None")
-        _int(self, "n_profile", 50, 200_000)
+        _int(self, "n_profile", N_PROFILE_MIN, 200_000)
         _int(self, "n_phi", 100, 1_000_000)
 
 

@@ -242,7 +242,7 @@ def plot_trajectory(analysis, settings: dict[str, Any], n_poses: int = 31):
     ax.plot(tr.pitch_point[:, 0], tr.pitch_point[:, 1], color="tab:orange", lw=1.2, label="tooth pitch point")
     verdict = "no intersection" if tr.clear else f"INTERSECTS by {tr.max_overlap_mm * 1e3:.3f} µm"
     if not tr.clear:
-        ax.plot(*tr.worst_point, "x", color="red", ms=10, mew=2, label="deepest CS point inside the tooth")
+        ax.plot(*tr.worst_point, "x", color="red", ms=10, mew=2, label="where the clearance is smallest")
     ax.set_aspect("equal")
     w = 1.6 * cs.r_root * math.sin(pitch / 2)
     ax.set_xlim(-w, w)

@@ -12,10 +12,14 @@ __all__ = ["conjugate_zone_rows", "second_conjugate_gap"]
 
 def second_conjugate_gap(cs, against=None) -> float:
     """g2 (mm, SPEC.md §7): min over the branch-II points of ``cs`` (a conjugate solve: the FS
-    poses at φ1_II(s)) of their normal clearance to ``against`` (a :class:`~swgcad.cs.CsCurve`;
-    default: the envelope CS of ``cs`` itself).  0 means true double contact; NaN if no
-    branch II exists."""
+    poses at φ1_II(s)) inside the radial window [r_a2, r_f2] of their signed clearance to
+    ``against`` (a :class:`~swgcad.cs.CsCurve`; default: the envelope CS of ``cs`` itself), the
+    point-wise clearance of :mod:`swgcad.clearance`.  0 means true double contact.  Every point
+    gets a finite value (none is skipped); NaN ("not defined") only when no branch-II point lies
+    in the window."""
+    from .clearance import point_clearance
     from .cs import curve_from_solve
+    from .tolerances import Tolerances
 
     ref = curve_from_solve(cs) if against is None else against
     m = cs.branch == 2
@@ -25,9 +29,8 @@ def second_conjugate_gap(cs, against=None) -> float:
     inside = (R >= ref.r_tip) & (R <= ref.r_root)
     if not inside.any():
         return math.nan
-    d = ref.clearance(cs.points[m][inside], cs.normals[m][inside])
-    d = d[np.isfinite(d)]
-    return float(d.min()) if d.size else math.nan
+    d = point_clearance(ref, cs.points[m][inside], Tolerances(cs.settings["module_mm"]))
+    return float(d.min())
 
 
 def conjugate_zone_rows(results: dict[str, Any]) -> list[dict[str, Any]]:

@@ -12,38 +12,79 @@ from swgcad.params import preset
 from swgcad.profile import flex_tooth
 
 
-def _brute(design, cs, phi1, n=20000):
+def _dense_cs(cs, step=2e-5):
+    """The CS outline around tooth space 0 (3 pitches) as points ≤ ``step`` apart (mm)."""
+    from swgcad.check import cs_patch
+
+    patch = cs_patch(cs)[:-64]  # drop the closing arc outside
+    seg = np.diff(patch, axis=0)
+    n = np.maximum(1, np.ceil(np.hypot(*seg.T) / step)).astype(int)
+    return np.concatenate([patch[i] + np.linspace(0, 1, n[i], endpoint=False)[:, None] * seg[i] for i in range(len(seg))])
+
+
+def _brute(design, cs, phi1, n=20000, reach=0.03):
+    """Brute-force signed clearance of the right half of the tooth: 20 000 exact outline points
+    (and the joints) against a CS densified to 0.02 µm (nearest point, sign by the CS graph),
+    and the dense CS points against the exact FS outline.  Exact where it is below ``reach``
+    (mm); beyond, only a bound."""
+    from scipy.spatial import cKDTree
+
+    from swgcad.clearance import FsOutline
+
     k, t = kinematics(design), flex_tooth(design)
-    s, xy, nn = t.sample(n)
-    P, N = k.transform(phi1[:, None], xy[None], nn[None])
-    D = cs.clearance(P, N, iters=40)
-    return np.min(np.where(np.isnan(D), np.inf, D), axis=1)
+    fs = FsOutline(t)
+    xy = fs.points(np.union1d(np.linspace(0.0, fs.length, n), fs.breaks))
+    dense = _dense_cs(cs)
+    tree = cKDTree(dense)
+    out = []
+    for p in np.atleast_1d(phi1):
+        P = k.transform(np.array(p), xy)
+        near = np.hypot(P[:, 0], P[:, 1]) >= cs.r_tip - reach  # the rest is further than reach
+        d1 = np.inf
+        if near.any():
+            dist, _ = tree.query(P[near])
+            d1 = np.min(np.where(cs.signed_gap(P[near]) > 0, -dist, dist))
+        lo, hi = P.min(axis=0) - reach, P.max(axis=0) + reach
+        box = dense[np.all((dense >= lo) & (dense <= hi), axis=1)]
+        beta, ox, oy = k.pose(np.array(p))
+        dx, dy = box[:, 0] - ox, box[:, 1] - oy
+        q = np.stack([dx * np.cos(beta) - dy * np.sin(beta), dx * np.sin(beta) + dy * np.cos(beta)], axis=1)
+        q = q[q[:, 0] >= 0]
+        d2 = np.min(np.where(fs.inside(q), -1, 1) * fs.distance(q)[0]) if len(q) else np.inf
+        out.append(min(d1, d2, reach))
+    return np.asarray(out)
 
 
-def test_clearance_sign_and_value():
-    """A point δ inside the tooth space has clearance +δ along the normal; δ inside the CS, −δ."""
+def test_point_clearance_sign_and_value():
+    """A point δ off the CS flank into the tooth space has clearance +δ; δ into the CS, −δ."""
+    from swgcad.clearance import point_clearance
+    from swgcad.tolerances import tolerances
+
     d = preset("paper-initial")
     cs = solve(d)
     curve = envelope_curve(d, cs)
     m = np.nonzero(cs.valid)[0][::40]
     P, N = cs.points[m], cs.normals[m]
     for delta in (1e-3, 1e-5):
-        np.testing.assert_allclose(curve.clearance(P - delta * N, N), delta, atol=1e-9)
-        np.testing.assert_allclose(curve.clearance(P + delta * N, N), -delta, atol=1e-9)
+        np.testing.assert_allclose(point_clearance(curve, P - delta * N, tolerances(d)), delta, atol=2e-9)
+        np.testing.assert_allclose(point_clearance(curve, P + delta * N, tolerances(d)), -delta, atol=2e-9)
 
 
 @pytest.mark.parametrize("name", ["paper-initial", "paper-optimized"])
 def test_envelope_backlash_is_zero_across_the_first_conjugate_zone(name):
+    from swgcad.tolerances import tolerances
+
     d = preset(name)
+    tol = tolerances(d)
     cs = solve(d)
     curve = envelope_curve(d, cs)
     zone = cs.phi1[cs.valid & (cs.branch == 1)]
     phi1 = np.linspace(zone.min(), zone.max(), 200)
-    j, _ = flank_clearance(kinematics(d), flex_tooth(d), curve, phi1)
-    assert np.max(np.abs(j)) <= 2e-5  # 0 ± 0.02 µm
+    j, _ = flank_clearance(kinematics(d), flex_tooth(d), curve, phi1, tol)
+    assert np.max(np.abs(j)) <= tol.clear_mm  # 0 ± ε (0.021 µm)
     b = backlash(d, cs=curve)
-    assert b.J.min() >= -2e-5  # J(ψ) ≥ 0 over the whole revolution, to the solver's resolution
-    assert b.j_min <= 2e-5
+    assert b.J.min() >= -tol.clear_mm and b.j_min >= -tol.clear_mm  # clear over the whole revolution
+    assert b.j_min <= tol.clear_mm and not b.interferes
 
 
 @pytest.mark.parametrize("a_um", [0.5, 1.0, 3.0])
@@ -58,9 +99,9 @@ def test_flank_allowance_gives_j_min_equal_to_it(a_um):
     "changes",
     [{}, {"analysis.cs": "dca"}, {"analysis.design_mapping": "classical"}, {"analysis.design_shape": "elliptical"}],
 )
-def test_flank_clearance_matches_a_dense_scan(changes):
-    """j(φ1) to ≤ 0.01 µm of the exact clearance minimised over 20 000 flank samples, where it
-    matters (j < 20 µm)."""
+def test_flank_clearance_matches_a_brute_force_scan(changes):
+    """j(φ1) to ≤ 0.01 µm of a brute-force clearance (20 000 outline points against the CS
+    densified to 0.02 µm, both directions) wherever it matters (j < 20 µm)."""
     d = preset("paper-optimized").with_(**changes)
     curve = cs_curve(d)
     b = backlash(d, cs=curve)
@@ -69,6 +110,9 @@ def test_flank_clearance_matches_a_dense_scan(changes):
     near = ref < 0.02
     assert near.sum() >= 10
     assert np.max(np.abs(b.j_right[pick][near] - ref[near])) <= 1e-5
+    # the refined minimum is no higher than any grid value and agrees with brute force there
+    assert b.j_min <= b.j_right.min() + 1e-12
+    assert abs(_brute(d, curve, b.phi1_min)[0] - b.j_min_exact) <= 1e-5
 
 
 def test_interfering_design_is_reported_where_and_how_much():
