@@ -504,8 +504,13 @@ def cmd_check(args: argparse.Namespace) -> int:
     out = _out_dir(args, design)
     cs = cs_curve(design)
     if args.meshes:
-        from .filecheck import check_files
+        from .filecheck import check_files, chord_bounds_mm
 
+        lo, hi = chord_bounds_mm(design)
+        if not lo <= args.chord_um * 1e-3 <= hi:
+            raise ParameterError("--chord-um", args.chord_um,
+                                 f"in [{lo * 1e3:.4g}, {hi * 1e3:.4g}] µm for this design (at most 0.003·m: a coarser "
+                                 "mesh tolerance would hide real interference); export and check with a finer chord")  # fmt: skip
         res = check_files(args.meshes[0], args.meshes[1], design, n_psi=args.angles, chord_mm=args.chord_um * 1e-3)
         st = {"design": design.name, "fs_stl": args.meshes[0], "cs_stl": args.meshes[1], "n_psi": args.angles}
         save_figure(plot_check(res, st), out / "check", ("png", "svg"))
@@ -525,7 +530,12 @@ def cmd_check(args: argparse.Namespace) -> int:
           f"- WG angles checked: {args.angles} over a revolution; tooth positions intersected: {res.n_checked}",
           f"- worst angle: ψ = {w['psi_deg']:.3f}°, overlap {w['overlap_area_mm2'] * 1e6:.3f} µm² "
           f"({w['overlap_volume_mm3']:.3e} mm³), teeth {w['teeth']}",
-          f"- minimum clearance over the revolution: {float(res.min_clearance_mm.min()) * 1e3:.4f} µm",
+          f"- minimum clearance over the revolution: {float(res.min_clearance_mm.min()) * 1e3:.4f} µm"
+          + ("" if args.meshes else f" (signed clearance of swgcad.clearance; interference below "
+                                     f"−{res.settings['clear_tol_mm'] * 1e3:.4g} µm = −6e-5·m)"),
+          *([f"- registration of the meshes: FS {res.settings.get('fs_registration_offset_deg', float('nan')):.3g}°, "
+             f"CS {res.settings.get('cs_registration_offset_deg', float('nan')):.3g}° off the design"]
+            if args.meshes else []),
           f"- angles with interference: {len(bad_angles)}", "",
           "![overlap and clearance](check.png)", "", "" if args.meshes else "![worst tooth](check_worst.png)", "",
           "Settings:", "", "```"]  # fmt: skip
@@ -607,7 +617,8 @@ def build_parser() -> argparse.ArgumentParser:
     sk.add_argument("--angles", type=int, default=360,
                     help="WG angles over a revolution, 8 to 100000, at most 2e6 / z_flex (default 360)")  # fmt: skip
     sk.add_argument("--chord-um", type=_float_flag(0.01, 1000.0), default=1.0,
-                    help="chord tolerance of the meshes, µm, 0.01 to 1000 (default 1)")  # fmt: skip
+                    help="chord tolerance of the meshes, µm (default 1); at most 0.003·m, so a "
+                         "module below 0.334 mm needs a finer export and --chord-um")  # fmt: skip
     sk.set_defaults(func=cmd_check)
     return p
 
