@@ -171,7 +171,7 @@ class MeshAnalysis:
 
 def analyze(design: Design, *, n_psi: int = 360) -> MeshAnalysis:
     """Full meshing analysis of ``design`` against the CS its ``analysis`` settings name."""
-    n_psi = check_count("n_psi", n_psi, 8, 100_000)
+    n_psi = check_count("n_psi", n_psi, 1, 100_000)
     cs = cs_curve(design)
     b = backlash(design, cs=cs, n_psi=n_psi)
     # g2: branch II of the FS as it moves (evaluation kinematics) against the measured CS

@@ -167,7 +167,7 @@ def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_g
     with ``flank_allowance_um``; or ``dca``).  ``n_psi`` WG angles over a revolution read the
     clearance j(φ1), computed on ``n_grid`` tooth positions over the engagement window.
     """
-    n_psi = check_count("n_psi", n_psi, 8, 100_000)
+    n_psi = check_count("n_psi", n_psi, 1, 100_000)
     n_grid = check_count("n_grid", n_grid, 21, 100_001)
     cs = cs_curve(design) if cs is None else cs
     kin = kinematics(design)

@@ -126,7 +126,7 @@ def check_design(design: Design, *, n_psi: int = 360, cs: CsCurve | None = None,
 
     from .params import check_pose_budget
 
-    n_psi = check_count("n_psi", n_psi, 8, 100_000)
+    n_psi = check_count("n_psi", n_psi, 1, 100_000)
     n_flank = check_count("n_flank", n_flank, 10, 10_000)
     check_pose_budget(n_psi, design.gear.z_flex)
     cs = cs_curve(design) if cs is None else cs

@@ -264,6 +264,42 @@ class CsPolyline:
             out[~hit] = self._segments(Vc, Q[~hit], ic)
         return out.reshape(shape)
 
+    @cached_property
+    def _rough(self):
+        """A much simpler copy (to 0.05·step) for screening: which FS points need the exact
+        distance.  Its distances are within ROUGH_ERR·step of the exact ones (measured 2.4× the
+        simplification tolerance; ROUGH_ERR leaves a margin)."""
+        from scipy.spatial import cKDTree
+
+        V = _simplify(self.vertices, 0.05 * self.step)
+        return V, cKDTree(V)
+
+    ROUGH_ERR = 0.25
+
+    @cached_property
+    def sharp(self):
+        """Vertices where the CS outline turns sharply (curvature above 1/(25·step) = 20/m, or a
+        corner) and their tree: the only CS points direction 2 must measure.  Along a smooth
+        piece of ∂C near ∂T both directions give the same depth to first order, and the FS
+        samples' refinement finds it; at a corner the FS samples can pass a V-shaped dip by."""
+        from scipy.spatial import cKDTree
+
+        V = self.vertices
+        seg = np.diff(V, axis=0)
+        ell = np.hypot(seg[:, 0], seg[:, 1])
+        turn = np.abs(np.angle(np.exp(1j * np.diff(np.arctan2(seg[:, 1], seg[:, 0])))))
+        kappa = turn / np.maximum(0.5 * (ell[:-1] + ell[1:]), 1e-300)
+        idx = np.nonzero(np.r_[True, kappa > 1.0 / (25 * self.step), True])[0]
+        return idx, cKDTree(V[idx])
+
+    def signed_rough(self, P: NDArray[np.float64]) -> NDArray[np.float64]:
+        """sd_C within ROUGH_ERR·step: for screening only."""
+        Vr, tr = self._rough
+        Q = P.reshape(-1, 2)
+        _, ic = tr.query(Q, k=2)
+        d = self._segments(Vr, Q, ic).reshape(P.shape[:-1])
+        return np.where(self.cs.signed_gap(P) > 0, -d, d)
+
     def signed(self, P: NDArray[np.float64]) -> NDArray[np.float64]:
         """sd_C: signed distance of S2 points to the CS material, mm (negative inside)."""
         d = self.distance(P)
@@ -358,10 +394,15 @@ def _right_half(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: NDArray[np
     lb = cs.radius.min() - np.hypot(Pc[..., 0], Pc[..., 1])
     Dc = lb.copy()
     above = lb <= 0
-    Dc[above] = poly.signed(Pc[above])
+    Dc[above] = poly.signed_rough(Pc[above])
     ub = np.where(above, Dc, np.inf).min(axis=1, keepdims=True)
-    rest = ~above & (lb < ub)
-    Dc[rest] = poly.signed(Pc[rest])
+    rest = ~above & (lb < ub + poly.step)
+    Dc[rest] = poly.signed_rough(Pc[rest])
+    # screened on a rough copy of the CS; exact wherever a sample can be within reach of the
+    # pose's minimum (both values are within ROUGH_ERR·step of the truth) or near the CS
+    err = poly.ROUGH_ERR * poly.step
+    exact = (above | rest) & ((Dc <= Dc.min(axis=1, keepdims=True) + 2 * err) | (Dc < h + err))
+    Dc[exact] = poly.signed(Pc[exact])
     pad = np.pad(Dc, ((0, 0), (1, 1)), constant_values=np.inf)
     score = np.where((Dc <= pad[:, :-2]) & (Dc <= pad[:, 2:]), Dc, np.inf)
     K = min(n_basins, len(uc))
@@ -386,28 +427,29 @@ def _right_half(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: NDArray[np
     u1 = ur[np.arange(G), kk]
     d2 = np.full(G, np.inf)
     q2 = np.full((G, 2), np.nan)
-    # direction 2: CS vertices against the exact FS outline.  A CS point can be inside T only
-    # at poses whose FS outline comes within one sample step of the CS (sd_C is 1-Lipschitz
-    # along the outline), and only near those FS points; nearer vertices are all measured.
-    close = Dc < h
-    near_pose = np.nonzero(close.any(axis=1))[0]
+    # direction 2: CS vertices against the exact FS outline.  A vertex q matters only if
+    # sd_T(q) < d1.  Its nearest FS outline point is within |sd_T(q)| and that point's nearest
+    # sample within h/2, so q lies within R = max(d1, 0) + h/2 + depth of a sample, and that
+    # sample within R of the CS.  A CS point inside T at depth p has FS points inside C nearby;
+    # p is at most a few times their depth (a CS corner is not a needle): depth = 4·max(0, −d1).
+    # Poses further than h need none of this: there the sampled minimum is smooth at scale h.
+    # Only the CS's sharp vertices are measured (CsPolyline.sharp).
+    near_pose = np.nonzero(d1 < h)[0]
     if near_pose.size:
         V = poly.vertices
-        pts = _pose_forward(tuple(v[near_pose] for v in pose), np.broadcast_to(fs.points(uc), (len(near_pose), len(uc), 2)))
-        m = close[near_pose][..., None]
-        lo = np.where(m, pts, np.inf).min(axis=1)
-        hi = np.where(m, pts, -np.inf).max(axis=1)
-        depth = np.maximum(0.0, -d1[near_pose])
-        # a CS point at depth p in T is within p of ∂T, whose nearest sample is within h/2;
-        # p is at most a few times the FS points' own depth (a CS corner is not a needle)
-        radius = (2 * h + 4 * depth)[:, None]
-        lo, hi = lo - radius, hi + radius
-        cand = poly.tree.query_ball_point(0.5 * (lo + hi), np.hypot(*(hi - lo).T) / 2)
-        P_near = [np.asarray(c_, dtype=np.intp) for c_ in cand]
-        counts = np.array([len(c) for c in P_near])
+        err = poly.ROUGH_ERR * poly.step
+        R = np.maximum(d1, 0.0) + 0.5 * h + 4 * np.maximum(0.0, -d1) + err
+        sel = Dc[near_pose] <= (R[near_pose] + err)[:, None]
+        g_idx, s_idx = np.nonzero(sel)
+        g_idx = near_pose[g_idx]
+        centres = _pose_forward(tuple(v[g_idx] for v in pose), fs.points(uc[s_idx])[:, None, :])[:, 0]
+        sharp_idx, sharp_tree = poly.sharp
+        balls = sharp_tree.query_ball_point(centres, R[g_idx])
+        counts = np.fromiter((len(c_) for c_ in balls), dtype=np.intp, count=len(balls))
         if counts.sum():
-            gi = np.repeat(near_pose, counts)
-            vi = np.concatenate(P_near)
+            hits = sharp_idx[np.concatenate([np.asarray(c_, np.intp) for c_ in balls if c_])]
+            key = np.unique(np.repeat(g_idx, counts) * len(V) + hits)
+            gi, vi = key // len(V), key % len(V)
             q_s1 = _pose_inverse(tuple(v[gi] for v in pose), V[vi][:, None, :])[:, 0]
             ins = q_s1[:, 0] >= 0  # charged to the right half (nearest to its outline)
             if ins.any():

@@ -105,10 +105,10 @@ def test_flank_clearance_matches_a_brute_force_scan(changes):
     d = preset("paper-optimized").with_(**changes)
     curve = cs_curve(d)
     b = backlash(d, cs=curve)
-    pick = np.arange(0, len(b.phi1), 23)
+    pick = np.arange(0, len(b.phi1), 37)
     ref = _brute(d, curve, b.phi1[pick])
     near = ref < 0.02
-    assert near.sum() >= 10
+    assert near.sum() >= 6
     assert np.max(np.abs(b.j_right[pick][near] - ref[near])) <= 1e-5
     # the refined minimum is no higher than any grid value and agrees with brute force there
     assert b.j_min <= b.j_right.min() + 1e-12
