@@ -39,7 +39,7 @@ def test_interference_away_from_the_flank_normals_is_seen_by_every_verdict(m):
     s = a.summary()
     eps = tolerances(d).clear_mm
     assert s["interference"] is not None and s["j_min_um"] < -1.0
-    # decided near the CS tip corner on the FS convex arc, where no FS flank normal meets the CS flank
+    # the FS convex arc is where it is decided (the old normal cast from the flank missed it)
     assert s["interference"]["fs_feature"] == "convex"
     # the trajectory scan (its own uniform pose grid over ±90°) measures the same depth
     assert a.trajectory.max_overlap_mm == pytest.approx(-a.backlash.j_min, abs=eps)
