@@ -127,7 +127,8 @@ class Backlash:
             return None
         neg = self.phi1[self.j_right < -self.tol.clear_mm]
         out = {"min_clearance_um": self.j_min * 1e3, "at_phi1_deg": math.degrees(self.phi1_min),
-               "tolerance_um": self.tol.clear_mm * 1e3, **{k: v for k, v in self.worst.items() if k != "phi1_deg"}}  # fmt: skip
+               "tolerance_um": self.tol.clear_mm * 1e3,
+               **{k: v for k, v in self.worst.items() if k not in ("phi1_deg", "clearance_um")}}  # fmt: skip
         if neg.size:
             out.update(phi1_from_deg=math.degrees(neg.min()), phi1_to_deg=math.degrees(neg.max()))
         return out

@@ -56,7 +56,7 @@ def conjugate_zone_rows(results: dict[str, Any]) -> list[dict[str, Any]]:
 # --------------------------------------------------------------------------- analysis report
 _ROWS = [
     ("cs_definition", "CS measured against", "{}"),
-    ("j_min_um", "backlash j_min (µm)", "{:.4f}"),
+    ("j_min_um", "backlash j_min over every WG angle (µm)", "{:.4f}"),
     ("peak_um", "backlash peak (µm)", "{:.4f}"),
     ("j_min_right_um", "j_min right flank (µm)", "{:.4f}"),
     ("j_min_left_um", "j_min left flank (µm)", "{:.4f}"),
@@ -65,8 +65,8 @@ _ROWS = [
     ("lost_motion_min_arcsec", "lost motion at the output, min (arcsec)", "{:.3f}"),
     ("lost_motion_max_arcsec", "lost motion at the output, max (arcsec)", "{:.3f}"),
     ("effective_height_mm", "effective meshing height h_e (mm)", "{:.4f}"),
-    ("flanks_in_contact_min", "flanks within 0.1 µm of the CS, min", "{}"),
-    ("flanks_in_contact_max", "flanks within 0.1 µm of the CS, max", "{}"),
+    ("flanks_in_contact_min", "flanks within 3e-4·m of the CS, min", "{}"),
+    ("flanks_in_contact_max", "flanks within 3e-4·m of the CS, max", "{}"),
     ("teeth_overlapping_min", "teeth reaching above the CS tip circle, min", "{}"),
     ("teeth_overlapping_max", "teeth reaching above the CS tip circle, max", "{}"),
     ("contact_zone_deg", "contact zone of a right flank, φ1 (deg)", "{}"),
@@ -77,7 +77,9 @@ _ROWS = [
     ("radial_clearance_mm", "radial clearance at the CS root (mm)", "{:.4f}"),
     ("trajectory_clear", "trajectory free of intersection", "{}"),
     ("trajectory_max_overlap_um", "trajectory max overlap (µm)", "{:.4f}"),
-    ("interference", "flank interference", "{}"),
+    ("clear_tol_um", "interference tolerance ε = 6e-5·m (µm)", "{:.4f}"),
+    ("worst_clearance", "smallest clearance: where and what decides it", "{}"),
+    ("interference", "interference (clearance below −ε)", "{}"),
 ]
 
 
@@ -97,7 +99,19 @@ def _fmt(fmt: str, v: Any) -> str:
 def summary_rows(analyses: dict[str, Any]) -> list[list[str]]:
     """[label, value per design…] rows of the summary table."""
     sums = {k: a.summary() for k, a in analyses.items()}
-    return [[label] + [_fmt(fmt, s[key]) for s in sums.values()] for key, label, fmt in _ROWS]
+    def where(v):
+        return (f"{v.get('min_clearance_um', v.get('clearance_um')):.4f} µm at φ1 = {v.get('at_phi1_deg', v.get('phi1_deg')):.3f}°, "
+                f"{v['kind']}, FS {v['fs_feature']}")
+
+    def cell(key, fmt, s):
+        v = s[key]
+        if key == "g2_um" and v is None:
+            return "not defined (no branch II in the window)"
+        if key in ("worst_clearance", "interference") and isinstance(v, dict):
+            return where(v)
+        return _fmt(fmt, v)
+
+    return [[label] + [cell(key, fmt, s) for s in sums.values()] for key, label, fmt in _ROWS]
 
 
 def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:

@@ -29,8 +29,11 @@ the smallest allowed ``analysis.n_profile``), the FS outline sampling and the ro
 tests/test_verdicts.py measures each against it."""
 CONTACT_TOL_M = 3e-4
 """A flank within this of the CS counts as in contact (0.105 µm at m = 0.35)."""
-FS_STEP_M = 2e-2
-"""Largest step between the FS outline samples of the clearance, before refinement (1.4 µm)."""
+FS_STEP_M = 4e-2
+"""Largest step between the FS outline samples of the clearance, before refinement (14 µm).
+Every joint (hence every FS corner) is a sample; the lowest minima are refined by parabolic
+interpolation and the CS's sharp vertices measured exactly, so the step only has to resolve the
+basins of a smooth function (tested against brute force at 0.05 µm steps)."""
 CS_STEP_M = 2e-3
 """Largest segment of the CS polyline the clearance measures against (0.7 µm); lands are
 densified along their arcs to it, so their chord error is below 1e-9·m."""
