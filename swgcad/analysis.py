@@ -64,8 +64,8 @@ def tooth_figures(design: Design, cs: CircularSpline | CsCurve) -> ToothFigures:
     pitch = 2 * math.pi / cs.z
 
     def thickness(r: float) -> float:
-        if not R[0] - 1e-9 <= r <= R[-1] + 1e-9:
-            return math.nan
+        if not R[0] * (1 - 1e-12) <= r <= R[-1] * (1 + 1e-12):
+            return math.nan  # the summary reports it as None: not defined at this radius
         return r * (pitch - 2 * float(np.interp(r, R, T)))
 
     fs_tip_major = design.r_m + design.u0 + design.y_p + design.h_a
@@ -146,7 +146,7 @@ class MeshAnalysis:
             "peak_um": b.peak * 1e3,
             "j_min_right_um": float(b.J_right.min() * 1e3),
             "j_min_left_um": float(b.J_left.min() * 1e3),
-            "flank_clearance_min_um": float(b.j_right.min() * 1e3),
+            "flank_clearance_min_um": float(min(b.j_right.min(), b.j_min_exact) * 1e3),
             "g2_um": self.g2_mm * 1e3 if math.isfinite(self.g2_mm) else None,  # None: no branch II
             "lost_motion_min_arcsec": float(b.lost_motion_arcsec.min()),
             "lost_motion_max_arcsec": float(b.lost_motion_arcsec.max()),
@@ -159,7 +159,8 @@ class MeshAnalysis:
             "contact_zone_deg": [math.degrees(contact.min()), math.degrees(contact.max())] if contact.size else None,
             "fs_top_land_mm": self.figures.fs_top_land_mm,
             "cs_top_land_mm": self.figures.cs_top_land_mm,
-            "cs_thickness_pitch_mm": self.figures.cs_thickness_pitch_mm,
+            # None: the pitch circle r2 lies outside the CS flank's radial range (not defined there)
+            "cs_thickness_pitch_mm": _defined(self.figures.cs_thickness_pitch_mm),
             "radial_clearance_mm": self.figures.radial_clearance_mm,
             "trajectory_clear": self.trajectory.clear,
             "trajectory_max_overlap_um": self.trajectory.max_overlap_mm * 1e3,
@@ -167,6 +168,10 @@ class MeshAnalysis:
             "worst_clearance": b.worst,
             "interference": inter,
         }
+
+
+def _defined(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
 
 
 def analyze(design: Design, *, n_psi: int = 360) -> MeshAnalysis:

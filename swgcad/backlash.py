@@ -67,7 +67,7 @@ class Backlash:
     lost_motion_arcsec : (W,) (J_right + J_left)/r2 at the output: each direction stops at its
         own first contact, so the two minima are taken over the teeth separately
     j_min_exact, phi1_min : the minimum of j over the continuous window (every WG angle, not
-        only the sampled ones): the grid minimum refined by golden-section search, and where
+        only the sampled ones): the grid minimum refined by parabolic interpolation, and where
     tol : the tolerances used (module-scaled)
     settings : everything that produced it
     """

@@ -25,7 +25,16 @@ from .params import Design
 from .profile import flex_tooth, sample_segment
 from .tolerances import AREA_TOL_M2, CLEAR_TOL_M, tolerances
 
-__all__ = ["CheckResult", "check_design", "check_design_3d", "check_coning", "check_files", "tooth_polygon", "cs_patch", "simplify"]
+__all__ = [
+    "CheckResult",
+    "check_design",
+    "check_design_3d",
+    "check_coning",
+    "check_files",
+    "tooth_polygon",
+    "cs_patch",
+    "simplify",
+]
 
 _SCALE = 1000.0  # µm inside Clipper: its 8 decimals are then 1e-11 mm
 AREA_TOL_MM2 = AREA_TOL_M2 * 0.35**2
@@ -77,7 +86,7 @@ def cs_patch(
     inner = np.concatenate(rings)
     if tol is not None:
         inner = simplify(inner, tol)
-    R = cs.r_root + 0.5 if r_out is None else r_out
+    R = cs.r_root + 1.5 * (cs.r_root - cs.r_tip) if r_out is None else r_out
     a0 = math.atan2(inner[0, 0], inner[0, 1])
     a1 = math.atan2(inner[-1, 0], inner[-1, 1])
     arc = np.linspace(a1, a0, 64)

@@ -15,7 +15,7 @@ they overlap, −c is the deeper of the two penetrations: FS points in CS materi
 
 A flank's clearance is this with ∂T restricted to one half of the tooth (x ≥ 0 in S1 is the
 right flank with its root land and half the tip land; a CS point inside T is charged to the
-half whose outline is nearest).  The left flank is the mirror of the right at −φ1 (SPEC §2).
+half x ≥ 0 in S1, the right flank's side).  The left flank is the mirror of the right at −φ1 (SPEC §2).
 
 Discretisation, all in units of m (:mod:`swgcad.tolerances`): the FS outline is exact (arcs and
 lines), sampled at FS_STEP_M (every joint a sample) and the lowest minima refined by parabolic
@@ -41,7 +41,6 @@ from .tolerances import Tolerances
 
 __all__ = ["FsOutline", "CsPolyline", "point_clearance", "flank_clearance", "tooth_clearance", "ClearanceDetail",
            "clearance_detail"]  # fmt: skip
-
 
 
 def parabolic_min(f, a, m, b, fa, fm, fb, n_iter: int = 6):
@@ -215,8 +214,10 @@ class CsPolyline:
         td = np.r_[t[idx] + frac * np.diff(t)[idx], t[-1]]
         rd = np.r_[r[idx] + frac * np.diff(r)[idx], r[-1]]
         p = 2 * math.pi / c.z
-        T = np.concatenate([td[(1 if j > -self.pitches else 0):] + j * p for j in range(-self.pitches, self.pitches + 1)])
-        R = np.concatenate([rd[(1 if j > -self.pitches else 0):] for j in range(-self.pitches, self.pitches + 1)])
+        T = np.concatenate(
+            [td[(1 if j > -self.pitches else 0) :] + j * p for j in range(-self.pitches, self.pitches + 1)]
+        )
+        R = np.concatenate([rd[(1 if j > -self.pitches else 0) :] for j in range(-self.pitches, self.pitches + 1)])
         return np.stack([R * np.sin(T), R * np.cos(T)], axis=-1)
 
     @cached_property
@@ -226,13 +227,30 @@ class CsPolyline:
         return cKDTree(self.vertices)
 
     @cached_property
+    def _fine(self):
+        return self.vertices, self.tree, float(np.hypot(*np.diff(self.vertices, axis=0).T).max())
+
+    @cached_property
     def _coarse(self):
-        """The polyline simplified to 1e-3·step (Douglas–Peucker) and its tree: far from the CS
-        a k-d query of the full polyline visits most of it, the simplified one answers alike."""
+        """The polyline simplified to 4e-4·step, no segment longer than 5·step, and its tree:
+        far from the CS a k-d query of the full polyline visits most of it, this one answers
+        alike (within 1e-3·step)."""
+        return self._simplified(4e-4 * self.step)
+
+    @cached_property
+    def _rough(self):
+        """A much simpler copy (to 0.05·step, segments ≤ 5·step) for screening only: which FS
+        points need the exact distance.  Its distances are within ROUGH_ERR·step of the exact
+        ones (measured 2.4x the simplification tolerance; ROUGH_ERR leaves a margin)."""
+        return self._simplified(0.05 * self.step)
+
+    ROUGH_ERR = 0.25
+
+    def _simplified(self, tol: float):
         from scipy.spatial import cKDTree
 
-        V = _simplify(self.vertices, 3e-4 * self.step)
-        return V, cKDTree(V)
+        V = _simplify(self.vertices, tol, 5 * self.step)
+        return V, cKDTree(V), float(np.hypot(*np.diff(V, axis=0).T).max())
 
     @staticmethod
     def _segments(V, Q, idx):
@@ -246,35 +264,50 @@ class CsPolyline:
         e = w - t[..., None] * v
         return np.sqrt(np.min(np.sum(e * e, axis=-1), axis=1))
 
-    def distance(self, P: NDArray[np.float64], k: int = 2) -> NDArray[np.float64]:
-        """Unsigned distance of S2 points (..., 2) to the polyline, mm: exact to the segments
-        at the ``k`` nearest vertices (segments are ≤ ``step``, so these hold the nearest).
-        Points further than 25 steps are measured on the simplified polyline (error ≤ 1e-3·step)."""
-        V = self.vertices
+    @staticmethod
+    def _nearest(poly, Q: NDArray[np.float64], k: int = 6) -> NDArray[np.float64]:
+        """Distance of points Q (N, 2) to the polyline ``poly`` = (V, tree, longest segment L).
+
+        The segments at the k nearest vertices are measured, giving d.  A segment not measured
+        has both endpoints at least as far as the k-th vertex (distance d_k), so it is at least
+        d_k − L/2 away: the error is at most d + L/2 − d_k.  Where the k vertices are not one
+        run of the outline (a corner, or two pieces of it near the point), or the point is within
+        2L of it, and that bound exceeds 1e-3·L + 2e-3·d, every vertex within d + L/2 is
+        measured: near the outline the distance is exact to its segments."""
+        V, tree, L = poly
+        if len(Q) == 0:
+            return np.empty(0)
+        k = min(k, len(V))
+        dv, idx = tree.query(Q, k=k)
+        d = CsPolyline._segments(V, Q, idx)
+        # k nearest vertices in one run of the outline: one smooth stretch holds the nearest
+        # segment (the point is far closer to it than its radius of curvature); two runs mean
+        # two pieces of the outline near the point, a corner: then the ball is searched
+        split = (idx.max(axis=1) - idx.min(axis=1)) != k - 1
+        more = np.nonzero((split | (d < 2 * L)) & (d + 0.5 * L - dv[:, -1] > 1e-3 * L + 2e-3 * d))[0]
+        if more.size:
+            balls = tree.query_ball_point(Q[more], d[more] + 0.5 * L)
+            counts = np.fromiter((len(b_) for b_ in balls), dtype=np.intp, count=len(balls))
+            vi = np.concatenate([np.asarray(b_, np.intp) for b_ in balls])
+            qi = np.repeat(np.arange(more.size), counts)
+            dd = CsPolyline._segments(V, Q[more][qi], vi[:, None])
+            best = np.full(more.size, np.inf)
+            np.minimum.at(best, qi, dd)
+            d[more] = np.minimum(d[more], best)
+        return d
+
+    def distance(self, P: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Unsigned distance of S2 points (..., 2) to the polyline, mm, exact to its segments
+        (:meth:`_nearest`).  Points further than 25 steps are measured on the simplified
+        polyline (error ≤ 1e-3·step)."""
         shape = P.shape[:-1]
         Q = P.reshape(-1, 2)
-        dv, idx = self.tree.query(Q, k=k, distance_upper_bound=25 * self.step)
+        dv, _ = self.tree.query(Q, k=1, distance_upper_bound=25 * self.step)
         out = np.empty(len(Q))
-        hit = np.isfinite(dv[:, 0])
-        ix = np.where(idx[hit] >= len(V), idx[hit][:, :1], idx[hit])
-        out[hit] = self._segments(V, Q[hit], ix)
-        if not hit.all():
-            Vc, tc = self._coarse
-            _, ic = tc.query(Q[~hit], k=k)
-            out[~hit] = self._segments(Vc, Q[~hit], ic)
+        hit = np.isfinite(dv)
+        out[hit] = self._nearest(self._fine, Q[hit])
+        out[~hit] = self._nearest(self._coarse, Q[~hit])
         return out.reshape(shape)
-
-    @cached_property
-    def _rough(self):
-        """A much simpler copy (to 0.05·step) for screening: which FS points need the exact
-        distance.  Its distances are within ROUGH_ERR·step of the exact ones (measured 2.4× the
-        simplification tolerance; ROUGH_ERR leaves a margin)."""
-        from scipy.spatial import cKDTree
-
-        V = _simplify(self.vertices, 0.05 * self.step)
-        return V, cKDTree(V)
-
-    ROUGH_ERR = 0.25
 
     @cached_property
     def sharp(self):
@@ -294,10 +327,7 @@ class CsPolyline:
 
     def signed_rough(self, P: NDArray[np.float64]) -> NDArray[np.float64]:
         """sd_C within ROUGH_ERR·step: for screening only."""
-        Vr, tr = self._rough
-        Q = P.reshape(-1, 2)
-        _, ic = tr.query(Q, k=2)
-        d = self._segments(Vr, Q, ic).reshape(P.shape[:-1])
+        d = self._nearest(self._rough, P.reshape(-1, 2)).reshape(P.shape[:-1])
         return np.where(self.cs.signed_gap(P) > 0, -d, d)
 
     def signed(self, P: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -306,10 +336,11 @@ class CsPolyline:
         return np.where(self.cs.signed_gap(P) > 0, -d, d)
 
 
-def _simplify(poly: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
+def _simplify(poly: NDArray[np.float64], tol: float, max_len: float = math.inf) -> NDArray[np.float64]:
     """Fewer vertices of an open polyline, within about ``tol`` of it: a stretch of length L
     and curvature κ has sagitta κL²/8, so vertices are kept wherever the running sum of
-    ℓ·√κ crosses a multiple of √(8·tol); a corner (large turn) always starts a new stretch."""
+    ℓ·√κ crosses a multiple of √(8·tol); a corner (large turn) always starts a new stretch, and
+    no stretch is longer than ``max_len``."""
     seg = np.diff(poly, axis=0)
     ell = np.hypot(seg[:, 0], seg[:, 1])
     ang = np.arctan2(seg[:, 1], seg[:, 0])
@@ -317,7 +348,9 @@ def _simplify(poly: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
     kv = np.r_[0.0, turn / np.maximum(0.5 * (ell[:-1] + ell[1:]), 1e-300), 0.0]  # curvature at each vertex
     ks = np.maximum(kv[:-1], kv[1:])  # ... and on each segment
     bucket = np.floor(np.r_[0.0, np.cumsum(ell * np.sqrt(ks))] / math.sqrt(8 * tol))
-    keep = np.r_[True, bucket[1:] != bucket[:-1]]
+    arc = np.r_[0.0, np.cumsum(ell)]
+    along = np.floor(arc / max_len) if math.isfinite(max_len) else np.zeros_like(arc)
+    keep = np.r_[True, (bucket[1:] != bucket[:-1]) | (along[1:] != along[:-1])]
     keep[-1] = True
     keep[1:-1] |= turn > 0.05
     return poly[keep]
@@ -377,7 +410,7 @@ class _Result:
 
 
 def _right_half(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: NDArray[np.float64], tol: Tolerances,
-                n_golden: int = 5, n_basins: int = 3) -> _Result:  # fmt: skip
+                n_refine: int = 5, n_basins: int = 3) -> _Result:  # fmt: skip
     phi1 = np.atleast_1d(np.asarray(phi1, dtype=float))
     fs = FsOutline(tooth)
     poly = _polyline(cs, tol)
@@ -385,7 +418,7 @@ def _right_half(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: NDArray[np
     pose = kin.pose(phi1)
     G = len(phi1)
     # direction 1: FS outline points against the CS, sampled (every joint, hence every FS
-    # corner, is a sample), then the lowest local minima refined by golden-section search
+    # corner, is a sample), then the lowest local minima refined by parabolic interpolation
     uc = fs.samples(h)
     # (the last sample is the tooth axis; points() clips every u into [0, length])
     Pc = _pose_forward(pose, np.broadcast_to(fs.points(uc), (G, len(uc), 2)))
@@ -417,7 +450,7 @@ def _right_half(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: NDArray[np
 
     # a basin at an end of the outline is bracketed by a point just inside it
     im, ia, ibb = np.clip(ibf, 1, last - 1), np.clip(ibf - 1, 0, last - 2), np.clip(ibf + 1, 2, last)
-    ur, fr = parabolic_min(f, uc[ia], uc[im], uc[ibb], Dc[rows, ia], Dc[rows, im], Dc[rows, ibb], n_golden)
+    ur, fr = parabolic_min(f, uc[ia], uc[im], uc[ibb], Dc[rows, ia], Dc[rows, im], Dc[rows, ibb], n_refine)
     fs0 = Dc[rows, ibf]
     us0 = uc[ibf]
     keep0 = fs0 <= fr
@@ -430,39 +463,46 @@ def _right_half(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: NDArray[np
     # direction 2: CS vertices against the exact FS outline.  A vertex q matters only if
     # sd_T(q) < d1.  Its nearest FS outline point is within |sd_T(q)| and that point's nearest
     # sample within h/2, so q lies within R = max(d1, 0) + h/2 + depth of a sample, and that
-    # sample within R of the CS.  A CS point inside T at depth p has FS points inside C nearby;
-    # p is at most a few times their depth (a CS corner is not a needle): depth = 4·max(0, −d1).
-    # Poses further than h need none of this: there the sampled minimum is smooth at scale h.
-    # Only the CS's sharp vertices are measured (CsPolyline.sharp).
-    near_pose = np.nonzero(d1 < h)[0]
-    if near_pose.size:
-        V = poly.vertices
-        err = poly.ROUGH_ERR * poly.step
-        R = np.maximum(d1, 0.0) + 0.5 * h + 4 * np.maximum(0.0, -d1) + err
-        sel = Dc[near_pose] <= (R[near_pose] + err)[:, None]
-        g_idx, s_idx = np.nonzero(sel)
-        g_idx = near_pose[g_idx]
+    # sample within R of the CS: few samples, and few vertices in their balls.  A CS point
+    # inside T at depth p has FS points inside C nearby; p is at most a few times their depth
+    # (a CS corner is not a needle): depth = 4·max(0, −d1).  Where the FS is clear of the CS
+    # only the sharp vertices (CsPolyline.sharp) can beat the FS samples' refined minimum, a
+    # V-shaped dip at a corner; where it overlaps by more than ε every vertex is measured.
+    V = poly.vertices
+    err = poly.ROUGH_ERR * poly.step
+    R = np.maximum(d1, 0.0) + 0.5 * h + 4 * np.maximum(0.0, -d1) + err
+    sel = Dc <= (R + err)[:, None]
+    g_idx, s_idx = np.nonzero(sel)
+    hits_g, hits_v = [], []
+    if g_idx.size:
         centres = _pose_forward(tuple(v[g_idx] for v in pose), fs.points(uc[s_idx])[:, None, :])[:, 0]
+        deep = d1[g_idx] < -tol.clear_mm
         sharp_idx, sharp_tree = poly.sharp
-        balls = sharp_tree.query_ball_point(centres, R[g_idx])
-        counts = np.fromiter((len(c_) for c_ in balls), dtype=np.intp, count=len(balls))
-        if counts.sum():
-            hits = sharp_idx[np.concatenate([np.asarray(c_, np.intp) for c_ in balls if c_])]
-            key = np.unique(np.repeat(g_idx, counts) * len(V) + hits)
-            gi, vi = key // len(V), key % len(V)
-            q_s1 = _pose_inverse(tuple(v[gi] for v in pose), V[vi][:, None, :])[:, 0]
-            ins = q_s1[:, 0] >= 0  # charged to the right half (nearest to its outline)
-            if ins.any():
-                dd, _ = fs.distance(q_s1[ins])
-                # sd_T: a CS vertex inside the tooth counts negative; outside, its exact distance
-                # to the FS outline resolves a CS corner the FS samples pass by (a V-shaped dip)
-                val = np.where(fs.inside(q_s1[ins]), -dd, dd)
-                gsel = gi[ins]
-                np.minimum.at(d2, gsel, val)
-                # where of the deepest, for the report
-                order = np.lexsort((val, gsel))
-                first = np.r_[True, gsel[order][1:] != gsel[order][:-1]]
-                q2[gsel[order][first]] = V[vi[ins][order][first]]
+        for mask, tree, index in ((~deep, sharp_tree, sharp_idx), (deep, poly.tree, None)):
+            if not mask.any():
+                continue
+            balls = tree.query_ball_point(centres[mask], R[g_idx[mask]])
+            counts = np.fromiter((len(c_) for c_ in balls), dtype=np.intp, count=len(balls))
+            if counts.sum():
+                vv = np.concatenate([np.asarray(c_, np.intp) for c_ in balls if c_])
+                hits_v.append(vv if index is None else index[vv])
+                hits_g.append(np.repeat(g_idx[mask], counts))
+    if hits_v:
+        key = np.unique(np.concatenate(hits_g) * len(V) + np.concatenate(hits_v))
+        gi, vi = key // len(V), key % len(V)
+        q_s1 = _pose_inverse(tuple(v[gi] for v in pose), V[vi][:, None, :])[:, 0]
+        ins = q_s1[:, 0] >= 0  # charged to the right half (nearest to its outline)
+        if ins.any():
+            dd, _ = fs.distance(q_s1[ins])
+            # sd_T: a CS vertex inside the tooth counts negative; outside, its exact distance
+            # to the FS outline resolves a CS corner the FS samples pass by (a V-shaped dip)
+            val = np.where(fs.inside(q_s1[ins]), -dd, dd)
+            gsel = gi[ins]
+            np.minimum.at(d2, gsel, val)
+            # where of the deepest, for the report
+            order = np.lexsort((val, gsel))
+            first = np.r_[True, gsel[order][1:] != gsel[order][:-1]]
+            q2[gsel[order][first]] = V[vi[ins][order][first]]
     c = np.minimum(d1, d2)
     _finite(c, "flank clearance", phi1)
     return _Result(c, u1, d1, d2, q2)

@@ -315,8 +315,12 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     worst = [a for a in analyses.values() if a.summary()["interference"] or not a.trajectory.clear]
     for a in worst:
         inter = a.summary()["interference"]
-        what = (f"{inter['min_clearance_um']:.4f} µm at φ1 = {inter['at_phi1_deg']:.3f}° ({inter['kind']}, FS "
-                f"{inter['fs_feature']})" if inter else f"trajectory overlap {a.trajectory.max_overlap_mm * 1e3:.4f} µm")
+        what = (
+            f"{inter['min_clearance_um']:.4f} µm at φ1 = {inter['at_phi1_deg']:.3f}° ({inter['kind']}, FS "
+            f"{inter['fs_feature']})"
+            if inter
+            else f"trajectory overlap {a.trajectory.max_overlap_mm * 1e3:.4f} µm"
+        )
         print(f"  INTERFERENCE in {a.design.name}: {what}")
     return 0
 

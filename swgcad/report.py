@@ -99,9 +99,12 @@ def _fmt(fmt: str, v: Any) -> str:
 def summary_rows(analyses: dict[str, Any]) -> list[list[str]]:
     """[label, value per design…] rows of the summary table."""
     sums = {k: a.summary() for k, a in analyses.items()}
+
     def where(v):
-        return (f"{v.get('min_clearance_um', v.get('clearance_um')):.4f} µm at φ1 = {v.get('at_phi1_deg', v.get('phi1_deg')):.3f}°, "
-                f"{v['kind']}, FS {v['fs_feature']}")
+        return (
+            f"{v.get('min_clearance_um', v.get('clearance_um')):.4f} µm at φ1 = {v.get('at_phi1_deg', v.get('phi1_deg')):.3f}°, "
+            f"{v['kind']}, FS {v['fs_feature']}"
+        )
 
     def cell(key, fmt, s):
         v = s[key]

@@ -19,7 +19,9 @@ def _dense_cs(cs, step=2e-5):
     patch = cs_patch(cs)[:-64]  # drop the closing arc outside
     seg = np.diff(patch, axis=0)
     n = np.maximum(1, np.ceil(np.hypot(*seg.T) / step)).astype(int)
-    return np.concatenate([patch[i] + np.linspace(0, 1, n[i], endpoint=False)[:, None] * seg[i] for i in range(len(seg))])
+    return np.concatenate(
+        [patch[i] + np.linspace(0, 1, n[i], endpoint=False)[:, None] * seg[i] for i in range(len(seg))]
+    )
 
 
 def _brute(design, cs, phi1, n=20000, reach=0.03):

@@ -46,7 +46,9 @@ def test_interference_away_from_the_flank_normals_is_seen_by_every_verdict(m):
     # the check: booleans agree, and its depth is the same clearance
     r = check_design(d, n_psi=90)
     assert r.interferes
-    assert float(r.min_clearance_mm.min()) == pytest.approx(a.backlash.j_min, abs=2 * eps + 0.02 * abs(a.backlash.j_min))
+    assert float(r.min_clearance_mm.min()) == pytest.approx(
+        a.backlash.j_min, abs=2 * eps + 0.02 * abs(a.backlash.j_min)
+    )
     # the optimizer's constraint reads the same clearance
     e = Objective(DesignSpace(d)).evaluate(DesignSpace(d).x0())
     assert not e.feasible and "interference" in e.reason
@@ -142,7 +144,9 @@ def _g2_brute(cs, curve, step=2e-5):
     patch = cs_patch(curve)[:-64]
     seg = np.diff(patch, axis=0)
     n = np.maximum(1, np.ceil(np.hypot(*seg.T) / step)).astype(int)
-    dense = np.concatenate([patch[i] + np.linspace(0, 1, n[i], endpoint=False)[:, None] * seg[i] for i in range(len(seg))])
+    dense = np.concatenate(
+        [patch[i] + np.linspace(0, 1, n[i], endpoint=False)[:, None] * seg[i] for i in range(len(seg))]
+    )
     m = cs.branch == 2
     P = cs.points[m]
     R = np.hypot(P[:, 0], P[:, 1])
@@ -158,7 +162,9 @@ def _g2_brute(cs, curve, step=2e-5):
     rho_convex=st.floats(1.1, 1.9),
     mapping=st.sampled_from(["arc-length", "classical", "distributed"]),
 )
-def test_every_branch_two_point_gets_a_finite_clearance_and_g2_matches_brute_force(addendum, deflection, rho_convex, mapping):
+def test_every_branch_two_point_gets_a_finite_clearance_and_g2_matches_brute_force(
+    addendum, deflection, rho_convex, mapping
+):
     try:
         d = preset("paper-initial").with_(**{"tooth.addendum": addendum, "wave_generator.deflection": deflection,
                                             "tooth.rho_convex": rho_convex, "analysis.n_profile": 400})  # fmt: skip
@@ -235,3 +241,55 @@ def test_analysis_trajectory_and_booleans_agree_in_sign_and_depth(kind, addendum
         assert depth == pytest.approx(max(0.0, -c), abs=2 * tol.clear_mm + 0.01 * abs(c))
     r = check_design(d, cs=cs, n_psi=72)
     assert r.interferes == (b.j_min < -tol.clear_mm) or abs(b.j_min) < 3 * tol.clear_mm
+
+
+# --------------------------------------------------------------------------- the whole parameter box
+_BOX = {
+    "gear.module_mm": st.one_of(st.just(0.05), st.just(100.0), st.floats(0.05, 100.0)),
+    "gear.z_flex": st.one_of(st.just(20), st.integers(20, 400)),
+    "gear.rim": st.floats(0.5, 50.0),
+    "tooth.addendum": st.floats(0.01, 2.0),
+    "tooth.clearance": st.floats(0.0, 1.0),
+    "tooth.rho_convex": st.floats(0.05, 20.0),
+    "tooth.rho_concave": st.floats(0.05, 20.0),
+    "tooth.line_height": st.floats(0.0, 2.0),
+    "tooth.profile_angle_deg": st.floats(0.0, 44.9),
+    "tooth.pitch_thickness": st.floats(0.5, 2.6),
+    "tooth.line_position": st.floats(0.0, 1.0),
+    "wave_generator.deflection": st.floats(0.05, 5.0),
+    "wave_generator.shape": st.sampled_from(["cosine", "elliptical"]),
+    "analysis.mapping": st.sampled_from(["distributed", "seed", "arc-length", "classical"]),
+    "analysis.cs": st.sampled_from(["envelope", "dca"]),
+    "analysis.n_profile": st.one_of(st.just(300), st.integers(300, 1500)),
+}
+
+
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.fixed_dictionaries({}, optional=_BOX), st.integers(1, 8))
+def test_any_design_in_the_box_is_refused_clearly_or_analysed_without_nan(changes, dz):
+    """Over the whole box, bounds included: only swgcad's own errors, and no NaN or inf in a summary
+    (None marks what the README documents as not defined)."""
+    from swgcad.errors import SwgcadError
+
+    if "gear.z_flex" in changes:
+        changes["gear.z_circ"] = changes["gear.z_flex"] + 2 * dz
+    try:
+        d = preset("paper-initial").with_(**changes)
+        s = analyze(d, n_psi=24).summary()
+    except SwgcadError:
+        return
+    not_defined = {"g2_um", "contact_zone_deg", "interference", "cs_thickness_pitch_mm"}
+
+    def finite(v):
+        if isinstance(v, dict):
+            return all(finite(x) for x in v.values())
+        if isinstance(v, (list, tuple)):
+            return all(finite(x) for x in v)
+        return not isinstance(v, float) or math.isfinite(v)
+
+    for k, v in s.items():
+        assert (v is None and k in not_defined) or (v is not None and finite(v)), (k, v)
+    # the envelope is clear; below 40 teeth its chords need more than the default samples
+    # (measured −6.2e-5·m at z1 = 20 with n_profile = 1200, −5e-6·m with 4800: README, known limits)
+    if d.analysis.cs == "envelope" and (d.gear.z_flex >= 40 or d.analysis.n_profile >= 4800):
+        assert s["j_min_um"] * 1e-3 >= -tolerances(d).clear_mm, s["j_min_um"]
