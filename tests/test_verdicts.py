@@ -293,3 +293,18 @@ def test_any_design_in_the_box_is_refused_clearly_or_analysed_without_nan(change
     # (measured −6.2e-5·m at z1 = 20 with n_profile = 1200, −5e-6·m with 4800: README, known limits)
     if d.analysis.cs == "envelope" and (d.gear.z_flex >= 40 or d.analysis.n_profile >= 4800):
         assert s["j_min_um"] * 1e-3 >= -tolerances(d).clear_mm, s["j_min_um"]
+
+
+def test_a_cs_corner_inside_the_fs_decides_the_depth():
+    """A −1000 µm allowance at m = 20 offsets the CS with mitred corners that reach 4 µm deeper
+    into the FS than any FS point reaches into the CS: only the CS-in-FS direction sees it.  The
+    booleans (the larger of both erosions) over the deep poses agree with j_min."""
+    d = preset("paper-optimized").with_(**{"gear.module_mm": 20.0, "analysis.flank_allowance_um": -1000.0})
+    b = backlash(d, n_psi=36)
+    cs, kin, eps = cs_curve(d), kinematics(d), tolerances(d).clear_mm
+    assert b.worst["kind"] == "CS in FS"
+    deep = b.phi1[b.j_right < 0.999 * b.j_min_exact]
+    poses = deep[np.linspace(0, len(deep) - 1, min(12, len(deep))).astype(int)]
+    poly, patch = tooth_polygon(d), cs_patch(cs)
+    depth = max(overlap_depth(kin.transform(np.array(p), poly), patch, tol_mm=1e-5) for p in poses)
+    assert -b.j_min == pytest.approx(depth, abs=2 * eps)
