@@ -153,20 +153,22 @@ def _refine_min(kin, tooth, cs, tol, phi1, j, n_iter: int = 6) -> tuple[float, f
     im = np.clip(idx, 1, last - 1)
     ia, ib = im - 1, im + 1
     x, fx = parabolic_min(lambda v: flank_clearance(kin, tooth, cs, v, tol)[0],
-                          phi1[ia], phi1[im], phi1[ib], j[ia], j[im], j[ib], n_iter)  # fmt: skip
+                          phi1[ia], phi1[im], phi1[ib], j[ia], j[im], j[ib], n_iter, ftol=1e-3 * tol.clear_mm)  # fmt: skip
     cand = np.r_[j[idx], fx]
     where = np.r_[phi1[idx], x]
     k = int(np.argmin(cand))
     return float(cand[k]), float(where[k])
 
 
-def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_grid: int = 721) -> Backlash:
+def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_grid: int = 721,
+             detail: bool = True) -> Backlash:  # fmt: skip
     """Backlash distribution of ``design`` against the CS its analysis settings name.
 
     The FS moves under ``analysis.mapping`` and the design's WG shape; the CS is
     :func:`swgcad.cs.cs_curve` (envelope under ``design_mapping``/``design_shape`` if given,
     with ``flank_allowance_um``; or ``dca``).  ``n_psi`` WG angles over a revolution read the
     clearance j(φ1), computed on ``n_grid`` tooth positions over the engagement window.
+    ``detail`` adds where the smallest clearance is attained (``worst``; the optimizer skips it).
     """
     n_psi = check_count("n_psi", n_psi, 1, 100_000)
     n_grid = check_count("n_grid", n_grid, 21, 100_001)
@@ -184,7 +186,7 @@ def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_g
     j_r, u_r = flank_clearance(kin, tooth, cs, phi1, tol)
     j_l = j_r[::-1]  # left flank = mirror of the right at −φ1 (SPEC §2); the grid is symmetric
     j_exact, phi1_min = _refine_min(kin, tooth, cs, tol, phi1, j_r)
-    worst = clearance_detail(kin, tooth, cs, phi1_min, tol).as_dict()
+    worst = clearance_detail(kin, tooth, cs, phi1_min, tol).as_dict() if detail else {}
     psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
     pos = tooth_angles(kin.z1, kin.z2, psi)
     inside = (pos >= phi_lo) & (pos <= phi_hi)

@@ -43,15 +43,17 @@ __all__ = ["FsOutline", "CsPolyline", "point_clearance", "flank_clearance", "too
            "clearance_detail"]  # fmt: skip
 
 
-def parabolic_min(f, a, m, b, fa, fm, fb, n_iter: int = 6):
+def parabolic_min(f, a, m, b, fa, fm, fb, n_iter: int = 6, ftol: float = 0.0):
     """Vectorised successive parabolic interpolation on brackets a < m < b with f(m) ≤ f(a), f(b).
 
     The functions minimised here are minima of smooth families (their kinks are local maxima)
     or have their kinks at sample points, so near a minimum they are smooth and the vertex of
     the parabola converges fast; a vertex outside the bracket falls back to its wider half's
-    midpoint.  Returns (x, f(x)) of the best point seen.
+    midpoint.  Stops early once an iteration lowers no minimum by more than ``ftol``.
+    Returns (x, f(x)) of the best point seen.
     """
     for _ in range(n_iter):
+        before = fm
         d1, d2 = m - a, m - b
         num = d1 * d1 * (fm - fb) - d2 * d2 * (fm - fa)
         den = d1 * (fm - fb) - d2 * (fm - fa)
@@ -69,6 +71,8 @@ def parabolic_min(f, a, m, b, fa, fm, fb, n_iter: int = 6):
                         np.where(better, np.where(right, fm, fa), np.where(right, fa, fv)),
                         np.where(better, np.where(right, fb, fm), np.where(right, fv, fb)))  # fmt: skip
         m, fm = np.where(better, v, m), np.where(better, fv, fm)
+        if ftol > 0 and np.all(before - fm <= ftol):
+            break
     return m, fm
 
 
@@ -450,7 +454,8 @@ def _right_half(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: NDArray[np
 
     # a basin at an end of the outline is bracketed by a point just inside it
     im, ia, ibb = np.clip(ibf, 1, last - 1), np.clip(ibf - 1, 0, last - 2), np.clip(ibf + 1, 2, last)
-    ur, fr = parabolic_min(f, uc[ia], uc[im], uc[ibb], Dc[rows, ia], Dc[rows, im], Dc[rows, ibb], n_refine)
+    ur, fr = parabolic_min(f, uc[ia], uc[im], uc[ibb], Dc[rows, ia], Dc[rows, im], Dc[rows, ibb], n_refine,
+                           ftol=1e-3 * tol.clear_mm)  # fmt: skip
     fs0 = Dc[rows, ibf]
     us0 = uc[ibf]
     keep0 = fs0 <= fr

@@ -167,7 +167,7 @@ class Objective:
             J = g2 if math.isfinite(g2) else 1e-3 * self.j_ref_um * 10
         else:
             curve = cs_curve(d)
-        b = backlash(d, cs=curve, n_psi=90, n_grid=121)
+        b = backlash(d, cs=curve, n_psi=90, n_grid=121, detail=False)
         if self.resolved_metric != "g2":
             J = b.j_min if self.resolved_metric == "j_min" else b.peak
         return J, b.j_min, b.tol.clear_mm, tooth_figures(d, curve).cs_top_land_mm
