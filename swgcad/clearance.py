@@ -558,7 +558,7 @@ def clearance_detail(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: float
                                (float(q[0]), float(q[1])))  # fmt: skip
     u = float(r.u[0])
     k = int(fs.segment_of(np.array(u)))
-    near = np.abs(fs.breaks - u) < 1e-9 * max(1.0, fs.length)
+    near = np.abs(fs.breaks - u) < 1e-9 * fs.length
     labels = fs.labels
     if near.any():
         j = int(np.nonzero(near)[0][0])

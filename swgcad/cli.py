@@ -529,7 +529,9 @@ def cmd_check(args: argparse.Namespace) -> int:
         save_figure(plot_worst(q, patch, k, psi_deg, st, overlap), out / "check_worst", ("png", "svg"))
         from .check import overlap_depth
 
-        res.settings["worst_tooth_boolean_depth_um"] = overlap_depth(q, patch) * 1e3
+        res.settings["worst_tooth_boolean_depth_um"] = (
+            overlap_depth(q, patch, tol_mm=res.settings["clear_tol_mm"] / 20) * 1e3
+        )
     w = res.worst()
     verdict = "INTERFERENCE" if res.interferes else "no interference"
     bad_angles = [float(np.degrees(p)) for p, t in zip(res.psi, res.teeth) if t] if res.interferes else []
