@@ -23,8 +23,8 @@ from .params import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .conjugate import CircularSpline
-    from .profile import FlexTooth
+    from .geometry.profile import FlexTooth
+    from .meshing.conjugate import CircularSpline
 
 __version__ = "0.1.0"
 
@@ -53,7 +53,7 @@ __all__ = [
 
 def flex_tooth(design: Design) -> FlexTooth:
     """The flexspline DCA tooth of ``design`` (SPEC.md §3)."""
-    from .profile import flex_tooth as _ft
+    from .geometry.profile import flex_tooth as _ft
 
     return _ft(design)
 
@@ -61,15 +61,15 @@ def flex_tooth(design: Design) -> FlexTooth:
 # The facade functions are named unlike the submodules: importing ``swgcad.conjugate`` binds the
 # module as an attribute of the package and would shadow a function of the same name.
 def wave_kinematics(design: Design, **kw: Any):
-    """Wave-generator kinematics of ``design`` (SPEC.md §4); see :func:`swgcad.kinematics.kinematics`."""
-    from .kinematics import kinematics as _k
+    """Wave-generator kinematics of ``design`` (SPEC.md §4); see :func:`swgcad.meshing.kinematics.kinematics`."""
+    from .meshing.kinematics import kinematics as _k
 
     return _k(design, **kw)
 
 
 def circular_spline(design: Design, *, mapping: str | None = None, shape: str | None = None) -> CircularSpline:
     """The conjugate circular spline of ``design`` (SPEC.md §5, §6)."""
-    from .conjugate import solve
+    from .meshing.conjugate import solve
 
     return solve(design, mapping=mapping, shape=shape)
 

@@ -1,7 +1,7 @@
 """Closed-form geometry of a double-circular-arc tooth (SPEC.md §3), from plain numbers.
 
 This is the lowest layer: it imports nothing from swgcad, so both the parameter validation
-(:mod:`swgcad.params`) and the profile (:mod:`swgcad.profile`) build on it.
+(:mod:`swgcad.params`) and the profile (:mod:`swgcad.geometry.profile`) build on it.
 """
 
 from __future__ import annotations

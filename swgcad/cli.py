@@ -181,9 +181,9 @@ def _table(rows: Sequence[tuple[str, str]], title: str) -> str:
 
 # --------------------------------------------------------------------------- profile
 def cmd_profile(args: argparse.Namespace) -> int:
-    from .export import write_csv
-    from .plots import plot_profile, save_figure
-    from .profile import SEGMENT_NAMES, flex_tooth
+    from .geometry.profile import SEGMENT_NAMES, flex_tooth
+    from .io.plots import plot_profile, save_figure
+    from .io.tables import write_csv
 
     design = _load(args)
     out = _out_dir(args, design)
@@ -220,12 +220,12 @@ def cmd_profile(args: argparse.Namespace) -> int:
 def cmd_conjugate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .conjugate import solve
-    from .export import write_csv, write_json
-    from .kinematics import kinematics
-    from .plots import plot_conjugate_zones, plot_cs_profile, save_figure
-    from .profile import flex_tooth
-    from .report import conjugate_zone_rows
+    from .geometry.profile import flex_tooth
+    from .io.plots import plot_conjugate_zones, plot_cs_profile, save_figure
+    from .io.report import conjugate_zone_rows
+    from .io.tables import write_csv, write_json
+    from .meshing.conjugate import solve
+    from .meshing.kinematics import kinematics
 
     design = _load(args)
     out = _out_dir(args, design)
@@ -288,8 +288,8 @@ def _load_other(ref: str) -> Design:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from .analysis import analyze
-    from .report import summary_rows, write_analysis_report
+    from .analysis.summary import analyze
+    from .io.report import summary_rows, write_analysis_report
 
     design = _load(args)
     designs = [design]
@@ -359,10 +359,10 @@ def _weights(text: str) -> tuple[float, float]:
 def cmd_optimize(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .analysis import analyze
-    from .export import write_csv, write_json
-    from .optimize import DesignSpace, Objective, optimize, pareto_front
-    from .plots import plot_convergence, plot_pareto, save_figure
+    from .analysis.summary import analyze
+    from .io.plots import plot_convergence, plot_pareto, save_figure
+    from .io.tables import write_csv, write_json
+    from .optimize.search import DesignSpace, Objective, optimize, pareto_front
 
     base = _load(args)
     out = _out_dir(args, base)
@@ -463,7 +463,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     _status.line("building solids (loading the CAD kernel) …")
     from .cad.export import export_all
     from .cad.parts import build as build_parts
-    from .export import write_json
+    from .io.tables import write_json
 
     def progress(stage: str, fraction: float) -> None:
         _status.line(f"building solids: {stage} [{'#' * int(20 * fraction):.<20}] {100 * fraction:3.0f} %  "
@@ -495,10 +495,10 @@ def cmd_check(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ._io import write_text_atomic
-    from .check import check_design, worst_tooth_pose
-    from .cs import cs_curve
-    from .export import write_json
-    from .plots import plot_check, plot_worst, save_figure
+    from .check.design import check_design, worst_tooth_pose
+    from .io.plots import plot_check, plot_worst, save_figure
+    from .io.tables import write_json
+    from .meshing.cs import cs_curve
 
     if not 8 <= args.angles <= 100_000:
         raise ParameterError("--angles", args.angles, "a whole number in [8, 100000]")
@@ -511,7 +511,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     out = _out_dir(args, design)
     cs = cs_curve(design)
     if args.meshes:
-        from .filecheck import check_files, chord_bounds_mm
+        from .check.files import check_files, chord_bounds_mm
 
         lo, hi = chord_bounds_mm(design)
         if not lo <= args.chord_um * 1e-3 <= hi:
@@ -527,7 +527,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         save_figure(plot_check(res, st), out / "check", ("png", "svg"))
         q, patch, k, psi_deg, overlap = worst_tooth_pose(design, res, cs)
         save_figure(plot_worst(q, patch, k, psi_deg, st, overlap), out / "check_worst", ("png", "svg"))
-        from .check import overlap_depth
+        from .check.design import overlap_depth
 
         res.settings["worst_tooth_boolean_depth_um"] = (
             overlap_depth(q, patch, tol_mm=res.settings["clear_tol_mm"] / 20) * 1e3

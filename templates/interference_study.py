@@ -4,8 +4,8 @@ nominal deflection, and shows the CS with the flexspline at the first interferin
 """
 
 import swgcad
-from swgcad.check import check_design
-from swgcad.cs import cs_curve
+from swgcad.check.design import check_design
+from swgcad.meshing.cs import cs_curve
 
 preset_name = "paper-optimized"
 sweep_from = 1.0  # deflection factors swept (1.0 = the CS's own)

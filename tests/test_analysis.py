@@ -2,8 +2,8 @@ import math
 
 import pytest
 
-from swgcad.analysis import effective_height, tooth_figures
-from swgcad.conjugate import solve
+from swgcad.analysis.summary import effective_height, tooth_figures
+from swgcad.meshing.conjugate import solve
 from swgcad.params import preset
 
 

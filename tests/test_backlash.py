@@ -3,18 +3,18 @@ import math
 import numpy as np
 import pytest
 
-from swgcad.analysis import analyze
-from swgcad.backlash import backlash, flank_clearance, tooth_angles
-from swgcad.conjugate import solve
-from swgcad.cs import cs_curve, dca_curve, envelope_curve
-from swgcad.kinematics import kinematics
+from swgcad.analysis.backlash import backlash, flank_clearance, tooth_angles
+from swgcad.analysis.summary import analyze
+from swgcad.geometry.profile import flex_tooth
+from swgcad.meshing.conjugate import solve
+from swgcad.meshing.cs import cs_curve, dca_curve, envelope_curve
+from swgcad.meshing.kinematics import kinematics
 from swgcad.params import preset
-from swgcad.profile import flex_tooth
 
 
 def _dense_cs(cs, step=2e-5):
     """The CS outline around tooth space 0 (3 pitches) as points ≤ ``step`` apart (mm)."""
-    from swgcad.check import cs_patch
+    from swgcad.check.design import cs_patch
 
     patch = cs_patch(cs)[:-64]  # drop the closing arc outside
     seg = np.diff(patch, axis=0)
@@ -31,7 +31,7 @@ def _brute(design, cs, phi1, n=20000, reach=0.03):
     (mm); beyond, only a bound."""
     from scipy.spatial import cKDTree
 
-    from swgcad.clearance import FsOutline
+    from swgcad.analysis.clearance import FsOutline
 
     k, t = kinematics(design), flex_tooth(design)
     fs = FsOutline(t)
@@ -59,7 +59,7 @@ def _brute(design, cs, phi1, n=20000, reach=0.03):
 
 def test_point_clearance_sign_and_value():
     """A point δ off the CS flank into the tooth space has clearance +δ; δ into the CS, −δ."""
-    from swgcad.clearance import point_clearance
+    from swgcad.analysis.clearance import point_clearance
     from swgcad.tolerances import tolerances
 
     d = preset("paper-initial")

@@ -2,7 +2,7 @@
 
 import pytest
 
-from swgcad.conjugate import solve
+from swgcad.meshing.conjugate import solve
 from swgcad.params import preset
 
 pytestmark = pytest.mark.benchmark
@@ -25,8 +25,8 @@ def test_bench_conjugate_solve_elliptical(benchmark):
 @pytest.mark.parametrize("name", ["paper-initial", "paper-optimized"])
 def test_bench_backlash_360(benchmark, name):
     """Issue 4: backlash distribution over 360 WG angles for one design ≤ 100 ms (CS given)."""
-    from swgcad.backlash import backlash
-    from swgcad.cs import cs_curve
+    from swgcad.analysis.backlash import backlash
+    from swgcad.meshing.cs import cs_curve
 
     d = preset(name)
     cs = cs_curve(d)
@@ -37,14 +37,14 @@ def test_bench_backlash_360(benchmark, name):
 
 def test_bench_backlash_360_with_cs(benchmark):
     """The same including the conjugate solve of the CS it is measured against."""
-    from swgcad.backlash import backlash
+    from swgcad.analysis.backlash import backlash
 
     benchmark(backlash, preset("paper-initial"), n_psi=360)
 
 
 def test_bench_objective_evaluation(benchmark):
     """Issue 5: one objective evaluation well under 20 ms (paper case, envelope / g2)."""
-    from swgcad.optimize import DesignSpace, Objective
+    from swgcad.optimize.search import DesignSpace, Objective
 
     sp = DesignSpace(preset("paper-initial"))
     ob = Objective(sp)
@@ -56,7 +56,7 @@ def test_bench_objective_evaluation(benchmark):
 
 def test_bench_paper_optimization_two_workers(benchmark):
     """Issue 5: the paper-case optimization, default budget, two workers, ≤ 60 s wall."""
-    from swgcad.optimize import DesignSpace, Objective, optimize
+    from swgcad.optimize.search import DesignSpace, Objective, optimize
 
     ob = Objective(DesignSpace(preset("paper-initial")))
     res = benchmark.pedantic(optimize, args=(ob,), kwargs={"seed": 0, "workers": 2}, rounds=1, iterations=1)
@@ -120,8 +120,8 @@ def test_bench_stl_fs_cs_1um(benchmark, _parts, tmp_path):
 
 def test_bench_check_360_2d(benchmark):
     """Issue 7: 360 WG angles of 2-D boolean checks for the paper case ≤ 3 s."""
-    from swgcad.check import check_design
-    from swgcad.cs import cs_curve
+    from swgcad.check.design import check_design
+    from swgcad.meshing.cs import cs_curve
 
     d = preset("paper-initial")
     cs = cs_curve(d)
@@ -132,8 +132,8 @@ def test_bench_check_360_2d(benchmark):
 
 def test_bench_check_36_3d(benchmark):
     """Issue 7: 36 WG angles of 3-D boolean checks for the paper case ≤ 30 s."""
-    from swgcad.check import check_design_3d
-    from swgcad.cs import cs_curve
+    from swgcad.check.design import check_design_3d
+    from swgcad.meshing.cs import cs_curve
 
     d = preset("paper-initial")
     cs = cs_curve(d)

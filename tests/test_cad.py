@@ -101,7 +101,7 @@ def test_solids_are_valid_and_volumes_match_the_2d_outlines(parts):
 
 
 def test_bounding_boxes_and_tooth_counts(parts):
-    from swgcad.profile import flex_tooth
+    from swgcad.geometry.profile import flex_tooth
 
     d = parts.design
     t = flex_tooth(d)
@@ -119,7 +119,7 @@ def test_bounding_boxes_and_tooth_counts(parts):
 
 
 def test_cs_bspline_within_half_a_micron_of_the_conjugate_points(parts):
-    from swgcad.conjugate import solve
+    from swgcad.meshing.conjugate import solve
 
     cs = solve(parts.design)
     assert parts.cs_fit_max_dev_mm <= 5e-4
@@ -202,7 +202,7 @@ def _loops(entities, tol=1e-6):
 def test_dxf_rereads_as_one_closed_outline_per_ring(parts, exported):
     import ezdxf
 
-    from swgcad.profile import flex_tooth
+    from swgcad.geometry.profile import flex_tooth
 
     out, _ = exported
     doc = ezdxf.readfile(str(out / "outlines.dxf"))

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from swgcad.backlash import backlash
-from swgcad.check import AREA_TOL_MM2, check_design
+from swgcad.analysis.backlash import backlash
+from swgcad.check.design import AREA_TOL_MM2, check_design
 from swgcad.cli import main
-from swgcad.kinematics import kinematics
+from swgcad.meshing.kinematics import kinematics
 from swgcad.params import preset
 
 
@@ -63,7 +63,7 @@ def test_cli_check_exit_codes(tmp_path, capsys):
 
 
 def test_3d_booleans_agree_with_the_2d_check():
-    from swgcad.check import check_design_3d
+    from swgcad.check.design import check_design_3d
 
     for d, interferes in ((preset("paper-initial"), False), (_dca(), True)):
         r3 = check_design_3d(d, n_psi=4)
@@ -82,7 +82,7 @@ def test_coning_slices_of_a_cup():
     """A cup's deflection changes along the face width; the envelope CS is exact only at the
     deflection it was made for, so slices 3 % either side of it run into it (measured), the
     nominal slice is clear."""
-    from swgcad.check import check_coning
+    from swgcad.check.design import check_coning
 
     res = check_coning(preset("paper-initial"), slices=(0.97, 1.0, 1.03), n_psi=36)
     assert not res[1.0].interferes
@@ -93,8 +93,8 @@ def test_coning_slices_of_a_cup():
 def test_boolean_depth_agrees_with_the_analysis_clearance():
     """Where the analysis says the clearance is c < 0, the booleans alone (Clipper offsets of the
     CS until the tooth no longer meets it) find a depth −c, within the 0.1 µm bound."""
-    from swgcad.check import cs_patch, overlap_depth, tooth_polygon
-    from swgcad.cs import cs_curve
+    from swgcad.check.design import cs_patch, overlap_depth, tooth_polygon
+    from swgcad.meshing.cs import cs_curve
 
     d = _dca()
     cs = cs_curve(d)

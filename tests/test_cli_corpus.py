@@ -196,7 +196,7 @@ def test_help_lists_the_exit_codes(capsys):
 
 
 def test_no_feasible_design_is_exit_4(tmp_path, capsys, monkeypatch):
-    import swgcad.optimize as opt
+    import swgcad.optimize.search as opt
 
     fake = SimpleNamespace(evaluation=SimpleNamespace(feasible=False, reason="every candidate interferes"))
     monkeypatch.setattr(opt, "optimize", lambda *a, **k: fake)

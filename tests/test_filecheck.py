@@ -1,4 +1,4 @@
-"""The check of exported STL meshes (swgcad.filecheck, issue 11 §5): real parts built and
+"""The check of exported STL meshes (swgcad.check.files, issue 11 §5): real parts built and
 exported once per module; rotated, scaled, swapped and damaged variants made with trimesh."""
 
 import math
@@ -7,10 +7,10 @@ import re
 import numpy as np
 import pytest
 
-from swgcad.check import check_design
+from swgcad.check.design import check_design
+from swgcad.check.files import CHORD_MAX_MODULES, REGISTRATION_TOL_PITCH, check_files
 from swgcad.cli import main
 from swgcad.errors import ParameterError
-from swgcad.filecheck import CHORD_MAX_MODULES, REGISTRATION_TOL_PITCH, check_files
 from swgcad.params import preset
 
 
@@ -73,7 +73,7 @@ def _refusal(fs, cs, d, **kw) -> str:
 
 @pytest.mark.cad
 def test_exported_files_pass_and_an_interfering_pose_is_caught(stls):
-    from swgcad.cs import cs_curve
+    from swgcad.meshing.cs import cs_curve
 
     d, out = stls
     ok = check_files(out / "fs.stl", out / "cs.stl", d, n_psi=8)

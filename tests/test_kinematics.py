@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from swgcad import ParameterError
-from swgcad.kinematics import NeutralCurve, kinematics
+from swgcad.meshing.kinematics import NeutralCurve, kinematics
 from swgcad.params import MAPPINGS, preset
 
 

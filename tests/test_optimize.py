@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from swgcad.analysis import analyze
+from swgcad.analysis.summary import analyze
 from swgcad.cli import main
-from swgcad.optimize import PENALTY, DesignSpace, Objective, optimize, random_search
+from swgcad.optimize.search import PENALTY, DesignSpace, Objective, optimize, random_search
 from swgcad.params import ParameterError, load_design, preset
 
 

@@ -6,8 +6,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from swgcad import ParameterError
+from swgcad.geometry.profile import Arc, Line, flex_tooth, sample_segment
 from swgcad.params import Design, Gear, Tooth, preset
-from swgcad.profile import Arc, Line, flex_tooth, sample_segment
 
 # SPEC.md §3 reference values: initial / optimized
 REF = {

@@ -10,18 +10,18 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from swgcad.analysis import analyze, trajectory
-from swgcad.backlash import backlash, tooth_angles
-from swgcad.check import check_design, cs_patch, overlap_depth, tooth_polygon
-from swgcad.clearance import point_clearance, tooth_clearance
-from swgcad.conjugate import solve
-from swgcad.cs import cs_curve, curve_from_solve
+from swgcad.analysis.backlash import backlash, tooth_angles
+from swgcad.analysis.clearance import point_clearance, tooth_clearance
+from swgcad.analysis.summary import analyze, trajectory
+from swgcad.check.design import check_design, cs_patch, overlap_depth, tooth_polygon
 from swgcad.errors import ParameterError
-from swgcad.kinematics import kinematics
-from swgcad.optimize import DesignSpace, Objective
+from swgcad.geometry.profile import flex_tooth
+from swgcad.io.report import second_conjugate_gap
+from swgcad.meshing.conjugate import solve
+from swgcad.meshing.cs import cs_curve, curve_from_solve
+from swgcad.meshing.kinematics import kinematics
+from swgcad.optimize.search import DesignSpace, Objective
 from swgcad.params import N_PROFILE_MIN, preset
-from swgcad.profile import flex_tooth
-from swgcad.report import second_conjugate_gap
 from swgcad.tolerances import CLEAR_TOL_M, tolerances
 
 
@@ -70,7 +70,7 @@ def test_clearance_covers_both_directions_and_every_feature():
 
 @pytest.mark.parametrize("changes", [{"analysis.design_mapping": "classical"}, {"analysis.cs": "dca"}])
 def test_one_definition_in_the_summary_the_report_and_the_optimizer(changes, tmp_path):
-    from swgcad.report import write_analysis_report
+    from swgcad.io.report import write_analysis_report
 
     d = preset("paper-initial").with_(**changes)
     a = analyze(d, n_psi=90)

@@ -8,9 +8,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ..kinematics import kinematics
+from ..geometry.profile import flex_tooth
+from ..meshing.kinematics import kinematics
 from ..params import Design
-from ..profile import flex_tooth
 
 
 def _curve_offset(design: Design, offset: float, n: int = 1440) -> NDArray[np.float64]:

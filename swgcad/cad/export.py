@@ -14,8 +14,8 @@ import numpy as np
 
 from .._io import write_atomic
 from ..errors import CadBuildError, ParameterError
+from ..geometry.profile import Arc
 from ..params import real_number
-from ..profile import Arc
 from .parts import Parts, fs_outline
 
 __all__ = ["write_step", "write_stl", "write_dxf", "write_svg", "write_assembly_step", "export_all", "FORMATS"]
@@ -167,7 +167,7 @@ def write_dxf(parts: Parts, path: str | Path, cs_as: str = "spline", polyline_to
             msp.add_line(seg.start, seg.end, dxfattribs={"layer": "FS"})
     msp.add_circle((0, 0), parts.report["fs_bore_diameter_mm"] / 2, dxfattribs={"layer": "FS"})
     # CS: one pitch of edges, rotated z2 times
-    from ..conjugate import solve
+    from ..meshing.conjugate import solve
     from .parts import cs_pitch_edges
 
     cs = solve(d)
@@ -203,7 +203,7 @@ def write_svg(parts: Parts, path: str | Path, chord_mm: float = 2e-3) -> list[Pa
     """A drawing of the part outlines (SVG, and PNG beside it), from the B-rep edges sampled to
     ``chord_mm``: much faster than hidden-line removal of the 3-D solids, and what a wire-EDM
     drawing shows anyway."""
-    from ..plots import plot_drawing, save_figure
+    from ..io.plots import plot_drawing, save_figure
 
     chord_mm = _chord(chord_mm)
     loops = {name: [_discretise(parts.profiles[name][0], chord_mm)] + [_discretise(h, chord_mm) for h in parts.profiles[name][1]]
@@ -237,7 +237,7 @@ def _assembly_loops(parts: Parts, psi_deg: float, chord_mm: float) -> dict[str, 
 
 def write_assembly_picture(parts: Parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float = 2e-3) -> list[Path]:
     """PNG/SVG picture of the assembly at WG angle ψ: CS, the deformed flexspline, the cam."""
-    from ..plots import plot_drawing, save_figure
+    from ..io.plots import plot_drawing, save_figure
 
     d = parts.design
     rot = math.radians(psi_deg)
@@ -254,7 +254,7 @@ def write_render(parts: Parts, path: str | Path, psi_deg: float = 0.0, chord_mm:
     the solids' outlines sampled to ``chord_mm`` and extruded by manifold3d."""
     import manifold3d as mf
 
-    from ..plots import plot_render, save_figure
+    from ..io.plots import plot_render, save_figure
 
     d = parts.design
     b = d.gear.face_width_mm
@@ -283,7 +283,7 @@ def export_all(parts: Parts, out: str | Path, formats: tuple[str, ...] = ("step"
     """
     import time
 
-    from ..export import write_csv
+    from ..io.tables import write_csv
     from ..params import save_design
 
     if isinstance(formats, str) or not formats or any(f not in FORMATS for f in formats):
@@ -337,11 +337,11 @@ def export_all(parts: Parts, out: str | Path, formats: tuple[str, ...] = ("step"
         written["timings_s"]["svg"] = time.perf_counter() - t0
     save_design(parts.design, out / "design.toml")
     save_design(parts.design, out / "design.json")
-    from ..profile import flex_tooth
+    from ..geometry.profile import flex_tooth
 
     s, xy, _ = flex_tooth(parts.design).sample(400)
     write_csv(out / "fs_flank.csv", ["s_mm", "x_mm", "y_mm"], [s, xy[:, 0], xy[:, 1]], ["S1 frame"])
-    from ..conjugate import solve
+    from ..meshing.conjugate import solve
 
     cs = solve(parts.design)
     write_csv(out / "cs_flank.csv", ["x_mm", "y_mm", "branch"], [cs.flank[:, 0], cs.flank[:, 1], cs.flank_branch],

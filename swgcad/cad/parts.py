@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import CadBuildError, ParameterError
+from ..geometry.profile import Arc, Line, Segment, flex_tooth, place_on_ring
 from ..params import Design, real_number
-from ..profile import Arc, Line, Segment, flex_tooth, place_on_ring
 
 __all__ = ["Parts", "build", "fs_outline", "outline_area", "CS_FIT_TOL_MM"]
 
@@ -358,7 +358,7 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
         if progress is not None:
             progress(stage, fraction)
 
-    from ..conjugate import solve
+    from ..meshing.conjugate import solve
 
     t0 = time.perf_counter()
     g = design.gear

@@ -33,11 +33,11 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from .cs import CsCurve
-from .errors import SwgcadError
-from .kinematics import Kinematics
-from .profile import FlexTooth, Line, _ring_arc
-from .tolerances import Tolerances
+from ..errors import SwgcadError
+from ..geometry.profile import FlexTooth, Line, _ring_arc
+from ..meshing.cs import CsCurve
+from ..meshing.kinematics import Kinematics
+from ..tolerances import Tolerances
 
 __all__ = ["FsOutline", "CsPolyline", "point_clearance", "flank_clearance", "tooth_clearance", "ClearanceDetail",
            "clearance_detail"]  # fmt: skip

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ._io import write_text_atomic
+from .._io import write_text_atomic
 
 __all__ = ["write_csv", "write_json", "to_jsonable"]
 

@@ -18,13 +18,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import ParameterError
+from ..geometry.profile import FlexTooth, flex_tooth
+from ..meshing.cs import CsCurve, cs_curve
+from ..meshing.kinematics import Kinematics, kinematics
+from ..params import Design
+from ..tolerances import Tolerances, tolerances
 from .clearance import clearance_detail, flank_clearance, parabolic_min, point_clearance
-from .cs import CsCurve, cs_curve
-from .errors import ParameterError
-from .kinematics import Kinematics, kinematics
-from .params import Design
-from .profile import FlexTooth, flex_tooth
-from .tolerances import Tolerances, tolerances
 
 __all__ = ["flank_clearance", "engagement_window", "Backlash", "backlash", "tooth_angles", "clearance_along_flank",
            "check_count"]  # fmt: skip
@@ -165,7 +165,7 @@ def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_g
     """Backlash distribution of ``design`` against the CS its analysis settings name.
 
     The FS moves under ``analysis.mapping`` and the design's WG shape; the CS is
-    :func:`swgcad.cs.cs_curve` (envelope under ``design_mapping``/``design_shape`` if given,
+    :func:`swgcad.meshing.cs.cs_curve` (envelope under ``design_mapping``/``design_shape`` if given,
     with ``flank_allowance_um``; or ``dca``).  ``n_psi`` WG angles over a revolution read the
     clearance j(φ1), computed on ``n_grid`` tooth positions over the engagement window.
     ``detail`` adds where the smallest clearance is attained (``worst``; the optimizer skips it).

@@ -18,8 +18,8 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import ConvergenceError, ParameterError
-from .params import MAPPINGS, WG_SHAPES, Design
+from ..errors import ConvergenceError, ParameterError
+from ..params import MAPPINGS, WG_SHAPES, Design
 
 __all__ = ["NeutralCurve", "Kinematics", "Angles", "kinematics"]
 

@@ -17,11 +17,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import ConvergenceError, ParameterError
+from ..errors import ConvergenceError, ParameterError
+from ..geometry.profile import FlexTooth, flex_tooth
+from ..params import Design
+from ..tolerances import BOUNDARY_TOL_M
 from .kinematics import Kinematics, kinematics
-from .params import Design
-from .profile import FlexTooth, flex_tooth
-from .tolerances import BOUNDARY_TOL_M
 
 __all__ = ["ROOT_TOL_RAD", "BOUNDARY_TOL_MM", "covering_depth", "max_covering_depth", "Roots", "find_roots", "meshing_function", "CircularSpline",
            "ConjugateZone", "solve", "cs_radii"]  # fmt: skip

@@ -8,7 +8,7 @@ R > R_cs(Θ).
 
 Definitions (``analysis.cs`` and friends):
 
-- ``envelope``: the exact conjugate of the FS (:func:`swgcad.conjugate.solve`), generated under
+- ``envelope``: the exact conjugate of the FS (:func:`swgcad.meshing.conjugate.solve`), generated under
   ``design_mapping`` / ``design_shape`` when given (the design/evaluation split);
 - ``flank_allowance_um``: each CS flank offset along its normal into the CS material;
 - ``dca``: an independent DCA CS tooth (SPEC §7) with its own coefficients ``cs_tooth``.
@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._dca import dca_violations
-from .errors import ParameterError
-from .params import Design, Tooth
-from .profile import FlexTooth
+from .._dca import dca_violations
+from ..errors import ParameterError
+from ..geometry.profile import FlexTooth
+from ..params import Design, Tooth
 
 __all__ = ["CsCurve", "cs_curve", "curve_from_solve", "envelope_curve", "dca_curve"]
 
@@ -139,7 +139,7 @@ def _curve_from_flank(flank: NDArray[np.float64], r_tip: float, r_root: float, z
 
 
 def curve_from_solve(cs) -> CsCurve:
-    """R_cs(Θ) of a conjugate solve (:class:`~swgcad.conjugate.CircularSpline`), no allowance."""
+    """R_cs(Θ) of a conjugate solve (:class:`~swgcad.meshing.conjugate.CircularSpline`), no allowance."""
     settings = {**cs.settings, "cs_definition": "envelope"}
     return _curve_from_flank(cs.flank, cs.r_tip, cs.r_root, cs.z, settings)
 

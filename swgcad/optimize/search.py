@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import ParameterError, SwgcadError
-from .params import Design
+from ..errors import ParameterError, SwgcadError
+from ..params import Design
 
 __all__ = ["VARIABLES", "DesignSpace", "Objective", "Evaluation", "OptimizationResult", "optimize", "pareto_front",
            "random_search"]  # fmt: skip
@@ -117,12 +117,12 @@ class Objective:
 
     @property
     def h_ref(self) -> float:
-        from .analysis import effective_height
+        from ..analysis.summary import effective_height
 
         return self.h_ref_mm if self.h_ref_mm is not None else effective_height(self.space.base)
 
     def evaluate(self, x: NDArray[np.float64]) -> Evaluation:
-        from .analysis import effective_height
+        from ..analysis.summary import effective_height
 
         try:
             d = self.space.design(x)
@@ -154,11 +154,11 @@ class Objective:
 
     def _metric(self, d: Design) -> tuple[float, float, float, float]:
         """(J, j_min, ε, CS top land) in mm: the objective's metric, the constraint's clearance."""
-        from .analysis import tooth_figures
-        from .backlash import backlash
-        from .conjugate import solve
-        from .cs import cs_curve, curve_from_solve
-        from .report import second_conjugate_gap
+        from ..analysis.backlash import backlash
+        from ..analysis.summary import tooth_figures
+        from ..io.report import second_conjugate_gap
+        from ..meshing.conjugate import solve
+        from ..meshing.cs import cs_curve, curve_from_solve
 
         if self.resolved_metric == "g2":
             cs = solve(d)

@@ -4,7 +4,7 @@ booleans at sampled wave-generator angles (issue 7: the 2-D design check).
 Every FS tooth follows the same path relative to the CS tooth space it engages (SPEC §2), so
 tooth k at WG angle ψ is the tooth posed by M21 at φ1_k(ψ) against the CS around tooth space 0.
 Only teeth whose tip reaches above the CS tip circle can touch it (the engagement window of
-:func:`swgcad.backlash.engagement_window`); the others are skipped, and a test checks that a
+:func:`swgcad.analysis.backlash.engagement_window`); the others are skipped, and a test checks that a
 skipped tooth never overlaps.  Overlap volumes are areas × face width (the parts are prisms).
 """
 
@@ -17,20 +17,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .backlash import check_count, engagement_window, tooth_angles
-from .clearance import tooth_clearance
-from .cs import CsCurve, cs_curve
-from .kinematics import kinematics
-from .params import Design
-from .profile import flex_tooth, sample_segment
-from .tolerances import AREA_TOL_M2, CLEAR_TOL_M, tolerances
+from ..analysis.backlash import check_count, engagement_window, tooth_angles
+from ..analysis.clearance import tooth_clearance
+from ..geometry.profile import flex_tooth, sample_segment
+from ..meshing.cs import CsCurve, cs_curve
+from ..meshing.kinematics import kinematics
+from ..params import Design
+from ..tolerances import AREA_TOL_M2, CLEAR_TOL_M, tolerances
 
 __all__ = [
     "CheckResult",
     "check_design",
     "check_design_3d",
     "check_coning",
-    "check_files",
     "tooth_polygon",
     "cs_patch",
     "simplify",
@@ -133,7 +132,7 @@ def check_design(design: Design, *, n_psi: int = 360, cs: CsCurve | None = None,
     revolution; the depth of each is the one signed clearance at the same pose."""
     import manifold3d as mf
 
-    from .params import check_pose_budget
+    from ..params import check_pose_budget
 
     n_psi = check_count("n_psi", n_psi, 1, 100_000)
     n_flank = check_count("n_flank", n_flank, 10, 10_000)
@@ -282,10 +281,3 @@ def check_coning(design: Design, *, slices: tuple[float, ...], n_psi: int = 360)
         d = design.with_(**{"wave_generator.deflection": design.wave_generator.deflection * f})
         out[f] = check_design(d, n_psi=n_psi, cs=cs)
     return out
-
-
-# the check of exported STL files lives in swgcad.filecheck; re-exported here for old callers
-def check_files(*args, **kw):  # noqa: D103
-    from .filecheck import check_files as _cf
-
-    return _cf(*args, **kw)

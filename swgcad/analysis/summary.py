@@ -12,15 +12,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..geometry.profile import flex_tooth
+from ..io.report import second_conjugate_gap
+from ..meshing.conjugate import CircularSpline, cs_radii, solve
+from ..meshing.cs import CsCurve, cs_curve
+from ..meshing.kinematics import kinematics
+from ..params import Design
+from ..tolerances import CLEAR_TOL_M, tolerances
 from .backlash import Backlash, backlash, check_count
 from .clearance import clearance_detail, tooth_clearance
-from .conjugate import CircularSpline, cs_radii, solve
-from .cs import CsCurve, cs_curve
-from .kinematics import kinematics
-from .params import Design
-from .profile import flex_tooth
-from .report import second_conjugate_gap
-from .tolerances import CLEAR_TOL_M, tolerances
 
 __all__ = ["effective_height", "ToothFigures", "tooth_figures", "Trajectory", "trajectory", "MeshAnalysis",
            "analyze"]  # fmt: skip

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._dca import DcaGeometry
-from .errors import ParameterError
-from .params import MAX_FLANK_SAMPLES, MAX_RING_SAMPLES, Design, Tooth, whole_number
+from .._dca import DcaGeometry
+from ..errors import ParameterError
+from ..params import MAX_FLANK_SAMPLES, MAX_RING_SAMPLES, Design, Tooth, whole_number
 
 __all__ = ["Arc", "Line", "Segment", "FlexTooth", "flex_tooth", "SEGMENT_NAMES", "place_on_ring"]
 

@@ -13,13 +13,13 @@ __all__ = ["conjugate_zone_rows", "second_conjugate_gap"]
 def second_conjugate_gap(cs, against=None) -> float:
     """g2 (mm, SPEC.md §7): min over the branch-II points of ``cs`` (a conjugate solve: the FS
     poses at φ1_II(s)) inside the radial window [r_a2, r_f2] of their signed clearance to
-    ``against`` (a :class:`~swgcad.cs.CsCurve`; default: the envelope CS of ``cs`` itself), the
+    ``against`` (a :class:`~swgcad.meshing.cs.CsCurve`; default: the envelope CS of ``cs`` itself), the
     point-wise clearance of :mod:`swgcad.clearance`.  0 means true double contact.  Every point
     gets a finite value (none is skipped); NaN ("not defined") only when no branch-II point lies
     in the window."""
-    from .clearance import point_clearance
-    from .cs import curve_from_solve
-    from .tolerances import Tolerances
+    from ..analysis.clearance import point_clearance
+    from ..meshing.cs import curve_from_solve
+    from ..tolerances import Tolerances
 
     ref = curve_from_solve(cs) if against is None else against
     m = cs.branch == 2
@@ -121,10 +121,10 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
     """``report.md``, ``report.json`` and the figures (PNG + SVG) for one or more analyses."""
     from pathlib import Path
 
-    from ._io import write_text_atomic
-    from .backlash import clearance_along_flank
-    from .export import to_jsonable, write_json
-    from .kinematics import kinematics
+    from .._io import write_text_atomic
+    from ..analysis.backlash import clearance_along_flank
+    from ..geometry.profile import flex_tooth
+    from ..meshing.kinematics import kinematics
     from .plots import (
         plot_backlash,
         plot_conjugate_zones,
@@ -133,7 +133,7 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
         plot_trajectory,
         save_figure,
     )
-    from .profile import flex_tooth
+    from .tables import to_jsonable, write_json
 
     out = Path(out)
     names = list(analyses)

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ._io import write_atomic
+from .._io import write_atomic
 
 __all__ = [
     "plot_profile",
@@ -86,7 +86,7 @@ def _finish_s2(fig, ax, title: str, settings: dict[str, Any]):
 
 def plot_profile(tooth, design, settings: dict[str, Any]):
     """The flexspline DCA tooth in S1: segments coloured, arc centres, pitch line, normals."""
-    from .profile import SEGMENT_NAMES, sample_segment
+    from ..geometry.profile import SEGMENT_NAMES, sample_segment
 
     plt = _mpl()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 5.5), gridspec_kw={"width_ratios": [1.3, 1]})
@@ -114,7 +114,7 @@ def plot_profile(tooth, design, settings: dict[str, Any]):
     ax.grid(alpha=0.3)
     # right: a few teeth of the undeformed ring around the tooth
     ring = tooth.outline_points(80, 12)
-    from .profile import place_on_ring
+    from ..geometry.profile import place_on_ring
 
     for j in (-1, 0, 1):
         q = place_on_ring(ring, -2 * math.pi * j / tooth.z, tooth.r_m)
@@ -224,8 +224,8 @@ def plot_backlash(analyses: dict[str, Any], settings: dict[str, Any]):
 def plot_trajectory(analysis, settings: dict[str, Any], n_poses: int = 31):
     """The FS tooth moving through a CS tooth space over a WG revolution (seed §3.2): the tooth
     outline at poses through the mesh and the closed loops traced by its tip and pitch point."""
-    from .kinematics import kinematics
-    from .profile import flex_tooth
+    from ..geometry.profile import flex_tooth
+    from ..meshing.kinematics import kinematics
 
     plt = _mpl()
     d = analysis.design
@@ -274,7 +274,7 @@ def plot_flank_clearance(s, d, phi1, settings: dict[str, Any], title: str):
 def plot_profiles(analysis, settings: dict[str, Any]):
     """FS and CS tooth profiles together: the FS tooth undeformed at the major axis position
     r_m + u0 inside the CS tooth space, and the CS outline of three pitches."""
-    from .profile import flex_tooth, place_on_ring
+    from ..geometry.profile import flex_tooth, place_on_ring
 
     plt = _mpl()
     d, cs = analysis.design, analysis.cs

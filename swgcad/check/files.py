@@ -33,12 +33,12 @@ import numbers
 import numpy as np
 from numpy.typing import NDArray
 
-from .check import _SCALE, CheckResult
-from .conjugate import cs_radii
-from .errors import ParameterError
-from .kinematics import kinematics
-from .params import Design
-from .profile import flex_tooth
+from ..errors import ParameterError
+from ..geometry.profile import flex_tooth
+from ..meshing.conjugate import cs_radii
+from ..meshing.kinematics import kinematics
+from ..params import Design
+from .design import _SCALE, CheckResult
 
 __all__ = ["check_files", "chord_bounds_mm", "N_PSI_MIN", "N_PSI_MAX", "CHORD_MAX_MODULES", "RADIUS_TOL_MODULES",
            "REGISTRATION_TOL_PITCH"]  # fmt: skip
