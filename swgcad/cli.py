@@ -461,8 +461,8 @@ def cmd_design(args: argparse.Namespace) -> int:
     out = _out_dir(args, design)
     t0 = time.perf_counter()
     _status.line("building solids (loading the CAD kernel) …")
-    from .cad.export import export_all
     from .cad.parts import build as build_parts
+    from .io.design_files import export_all
     from .io.tables import write_json
 
     def progress(stage: str, fraction: float) -> None:

@@ -18,7 +18,7 @@ def parts():
 
 @pytest.fixture(scope="module")
 def exported(parts, tmp_path_factory):
-    from swgcad.cad.export import export_all
+    from swgcad.io.design_files import export_all
 
     out = tmp_path_factory.mktemp("cad")
     return out, export_all(parts, out, ("step", "stl", "dxf", "svg"))

@@ -5,8 +5,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from swgcad import ParameterError
+from swgcad.analysis.summary import second_conjugate_gap
 from swgcad.geometry.profile import flex_tooth
-from swgcad.io.report import second_conjugate_gap
 from swgcad.meshing.conjugate import ROOT_TOL_RAD, find_roots, max_covering_depth, meshing_function, solve
 from swgcad.meshing.kinematics import kinematics
 from swgcad.params import MAPPINGS, WG_SHAPES, preset

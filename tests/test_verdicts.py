@@ -12,11 +12,10 @@ from hypothesis import strategies as st
 
 from swgcad.analysis.backlash import backlash, tooth_angles
 from swgcad.analysis.clearance import point_clearance, tooth_clearance
-from swgcad.analysis.summary import analyze, trajectory
+from swgcad.analysis.summary import analyze, second_conjugate_gap, trajectory
 from swgcad.check.design import check_design, cs_patch, overlap_depth, tooth_polygon
 from swgcad.errors import ParameterError
 from swgcad.geometry.profile import flex_tooth
-from swgcad.io.report import second_conjugate_gap
 from swgcad.meshing.conjugate import solve
 from swgcad.meshing.cs import cs_curve, curve_from_solve
 from swgcad.meshing.kinematics import kinematics

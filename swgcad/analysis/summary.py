@@ -13,21 +13,39 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry.profile import flex_tooth
-from ..io.report import second_conjugate_gap
 from ..meshing.conjugate import CircularSpline, cs_radii, solve
-from ..meshing.cs import CsCurve, cs_curve
+from ..meshing.cs import CsCurve, cs_curve, curve_from_solve
 from ..meshing.kinematics import kinematics
 from ..params import Design
-from ..tolerances import CLEAR_TOL_M, tolerances
+from ..tolerances import CLEAR_TOL_M, Tolerances, tolerances
 from .backlash import Backlash, backlash, check_count
-from .clearance import clearance_detail, tooth_clearance
+from .clearance import clearance_detail, point_clearance, tooth_clearance
 
-__all__ = ["effective_height", "ToothFigures", "tooth_figures", "Trajectory", "trajectory", "MeshAnalysis",
+__all__ = ["second_conjugate_gap", "effective_height", "ToothFigures", "tooth_figures", "Trajectory", "trajectory", "MeshAnalysis",
            "analyze"]  # fmt: skip
 
 CLEAR_TOL_MM = CLEAR_TOL_M * 0.35
 """ε at the paper's m = 0.35 (0.021 µm), kept for old callers: the verdicts use
 :func:`swgcad.tolerances.tolerances` of the design, ε = CLEAR_TOL_M·m."""
+
+
+def second_conjugate_gap(cs, against=None) -> float:
+    """g2 (mm, SPEC.md §7): min over the branch-II points of ``cs`` (a conjugate solve: the FS
+    poses at φ1_II(s)) inside the radial window [r_a2, r_f2] of their signed clearance to
+    ``against`` (a :class:`~swgcad.meshing.cs.CsCurve`; default: the envelope CS of ``cs`` itself), the
+    point-wise clearance of :mod:`swgcad.analysis.clearance`.  0 means true double contact.  Every point
+    gets a finite value (none is skipped); NaN ("not defined") only when no branch-II point lies
+    in the window."""
+    ref = curve_from_solve(cs) if against is None else against
+    m = cs.branch == 2
+    if not m.any():
+        return math.nan
+    R = np.hypot(cs.points[m, 0], cs.points[m, 1])
+    inside = (R >= ref.r_tip) & (R <= ref.r_root)
+    if not inside.any():
+        return math.nan
+    d = point_clearance(ref, cs.points[m][inside], Tolerances(cs.settings["module_mm"]))
+    return float(d.min())
 
 
 def effective_height(design: Design) -> float:

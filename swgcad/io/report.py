@@ -1,4 +1,5 @@
-"""Tables assembled from results (pure data; the CLI prints and writes them)."""
+"""The analysis report: tables assembled from results, and the markdown/JSON report with its
+figures (``write_analysis_report``)."""
 
 from __future__ import annotations
 
@@ -7,30 +8,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["conjugate_zone_rows", "second_conjugate_gap"]
+from ..analysis.summary import second_conjugate_gap
 
-
-def second_conjugate_gap(cs, against=None) -> float:
-    """g2 (mm, SPEC.md §7): min over the branch-II points of ``cs`` (a conjugate solve: the FS
-    poses at φ1_II(s)) inside the radial window [r_a2, r_f2] of their signed clearance to
-    ``against`` (a :class:`~swgcad.meshing.cs.CsCurve`; default: the envelope CS of ``cs`` itself), the
-    point-wise clearance of :mod:`swgcad.clearance`.  0 means true double contact.  Every point
-    gets a finite value (none is skipped); NaN ("not defined") only when no branch-II point lies
-    in the window."""
-    from ..analysis.clearance import point_clearance
-    from ..meshing.cs import curve_from_solve
-    from ..tolerances import Tolerances
-
-    ref = curve_from_solve(cs) if against is None else against
-    m = cs.branch == 2
-    if not m.any():
-        return math.nan
-    R = np.hypot(cs.points[m, 0], cs.points[m, 1])
-    inside = (R >= ref.r_tip) & (R <= ref.r_root)
-    if not inside.any():
-        return math.nan
-    d = point_clearance(ref, cs.points[m][inside], Tolerances(cs.settings["module_mm"]))
-    return float(d.min())
+__all__ = ["conjugate_zone_rows"]
 
 
 def conjugate_zone_rows(results: dict[str, Any]) -> list[dict[str, Any]]:

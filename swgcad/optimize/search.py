@@ -155,8 +155,7 @@ class Objective:
     def _metric(self, d: Design) -> tuple[float, float, float, float]:
         """(J, j_min, ε, CS top land) in mm: the objective's metric, the constraint's clearance."""
         from ..analysis.backlash import backlash
-        from ..analysis.summary import tooth_figures
-        from ..io.report import second_conjugate_gap
+        from ..analysis.summary import second_conjugate_gap, tooth_figures
         from ..meshing.conjugate import solve
         from ..meshing.cs import cs_curve, curve_from_solve
 
