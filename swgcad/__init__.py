@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 from .errors import CadBuildError, ConvergenceError, ParameterError, SwgcadError
 from .params import (
     PRESETS,
-    Analysis,
+    AnalysisSettings,
     Design,
     Gear,
     Tooth,
@@ -37,7 +37,7 @@ __all__ = [
     "Gear",
     "Tooth",
     "WaveGenerator",
-    "Analysis",
+    "AnalysisSettings",
     "Design",
     "PRESETS",
     "preset",
@@ -72,6 +72,14 @@ def circular_spline(design: Design, *, mapping: str | None = None, shape: str | 
     from .meshing.conjugate import solve
 
     return solve(design, mapping=mapping, shape=shape)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "Analysis":  # deprecated old name of AnalysisSettings (swgcad.params warns)
+        from . import params
+
+        return params.Analysis
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def build(design: Design, **kw: Any):

@@ -12,6 +12,7 @@ import numbers
 import os
 import re
 import sys
+import warnings
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, ClassVar
@@ -31,8 +32,9 @@ __all__ = [
     "Gear",
     "Tooth",
     "WaveGenerator",
-    "Analysis",
+    "AnalysisSettings",
     "Design",
+    "SwgcadDeprecationWarning",
     "PRESETS",
     "preset",
     "load_design",
@@ -83,7 +85,7 @@ _NAME_ALLOWED = (
 )
 
 
-def _g(n: float) -> str:
+def _short_count(n: float) -> str:
     """A count in short form: 2e7, 1.73e6."""
     return f"{n:.3g}".replace("e+0", "e").replace("e+", "e")
 
@@ -93,8 +95,8 @@ def check_pose_budget(n_psi: int, z_flex: int, field: str = "n_psi") -> None:
     if n_psi * z_flex > MAX_CHECK_POSES:
         raise ParameterError(
             field, n_psi,
-            f"{field} * gear.z_flex <= {_g(MAX_CHECK_POSES)} tooth poses (here {n_psi} * {z_flex} = "
-            f"{_g(n_psi * z_flex)}); use at most {MAX_CHECK_POSES // z_flex} angles for this design",
+            f"{field} * gear.z_flex <= {_short_count(MAX_CHECK_POSES)} tooth poses (here {n_psi} * {z_flex} = "
+            f"{_short_count(n_psi * z_flex)}); use at most {MAX_CHECK_POSES // z_flex} angles for this design",
         )  # fmt: skip
 
 
@@ -184,7 +186,53 @@ def _renamed(err: ParameterError, default: str, where: str) -> ParameterError:
     return new
 
 
+# --------------------------------------------------------------------------- renamed names
+class SwgcadDeprecationWarning(DeprecationWarning):
+    """An old name of swgcad's (a design key, a keyword, a class) was used; the message names the
+    new one.  The CLI shows each as one line ``swgcad: note: …`` on stderr."""
+
+
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
+
+
+def _deprecated(message: str) -> None:
+    """Warn about an old name, attributed to the first caller outside swgcad."""
+    frame, level = sys._getframe(1), 2
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE_DIR + os.sep):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, SwgcadDeprecationWarning, stacklevel=level)
+
+
+def _new_keys(cls: type, data: dict[str, Any], where: str, what: str = "key") -> dict[str, Any]:
+    """``data`` with the old key names of ``cls`` (``_old_names``) renamed, each with a notice;
+    an old and a new name of one field together are a ParameterError."""
+    old_names: dict[str, str] = getattr(cls, "_old_names", {})
+    if not any(k in old_names for k in data):
+        return data
+    out = dict(data)
+    for old, new in old_names.items():
+        if old in out:
+            if new in out:
+                raise ParameterError(f"{where}.{old}", out[old], f"only one of {where}.{old} (deprecated) and {where}.{new}")
+            _deprecated(f"{what} {where}.{old} is deprecated, use {where}.{new}")
+            out[new] = out.pop(old)
+    return out
+
+
+def _accepts_old_keywords(cls: type) -> type:
+    """Let ``cls(old=…)`` construct as ``cls(new=…)`` with a notice, for the names in ``_old_names``."""
+    init = cls.__init__
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        init(self, *args, **_new_keys(cls, kwargs, cls.__name__, "keyword"))
+
+    __init__.__doc__, __init__.__wrapped__ = init.__doc__, init  # type: ignore[attr-defined]
+    cls.__init__ = __init__  # type: ignore[method-assign]
+    return cls
+
+
 # --------------------------------------------------------------------------- the dataclasses
+@_accepts_old_keywords
 @dataclass(frozen=True, kw_only=True)
 class Gear:
     """Gear pair: module, tooth counts, face width and flexspline rim (SPEC.md §1).
@@ -194,15 +242,17 @@ class Gear:
     module_mm : module m, mm
     z_flex, z_circ : flexspline / circular spline tooth counts; z_circ − z_flex even and > 0
     face_width_mm : tooth face width b, mm
-    rim : flexspline rim thickness coefficient t* (t = t*·m under the tooth root)
+    rim_coeff : flexspline rim thickness coefficient t* (t = t*·m under the tooth root; the
+        length is :attr:`rim_mm`).  The old name ``rim`` still loads, with a notice.
     """
 
     _section: ClassVar[str] = "gear"
+    _old_names: ClassVar[dict[str, str]] = {"rim": "rim_coeff"}
     module_mm: float = 0.35
     z_flex: int = 160
     z_circ: int = 162
     face_width_mm: float = 10.0
-    rim: float = 2.0
+    rim_coeff: float = 2.0
 
     def __post_init__(self) -> None:
         _real(self, "module_mm", 0.0, 100.0, lo_open=True)
@@ -215,7 +265,7 @@ class Gear:
                 f"z_circ - z_flex must be even and > 0 (z_flex = {self.z_flex}, difference {diff})",
             )  # fmt: skip
         _real(self, "face_width_mm", 0.0, 10000.0, lo_open=True)
-        _real(self, "rim", 0.0, 50.0, lo_open=True)
+        _real(self, "rim_coeff", 0.0, 50.0, lo_open=True)
 
     @property
     def r1(self) -> float:
@@ -229,7 +279,14 @@ class Gear:
 
     @property
     def rim_mm(self) -> float:
-        return self.rim * self.module_mm
+        """Rim thickness t = t*·m under the tooth root, mm."""
+        return self.rim_coeff * self.module_mm
+
+    @property
+    def rim(self) -> float:
+        """Deprecated: :attr:`rim_coeff`."""
+        _deprecated("Gear.rim is deprecated, use Gear.rim_coeff")
+        return self.rim_coeff
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -261,26 +318,38 @@ class Tooth:
         _real(self, "line_position", 0.0, 1.0)
 
 
+@_accepts_old_keywords
 @dataclass(frozen=True, kw_only=True)
 class WaveGenerator:
-    """Wave generator: radial deflection u0 = w*·m at the major axis and the cam shape.
+    """Wave generator: the radial deflection coefficient w* (``deflection_coeff``; the deflection
+    at the major axis is u0 = w*·m, :attr:`Design.u0`) and the cam shape.  The old name
+    ``deflection`` still loads, with a notice.
 
     ``cosine`` is the seed's neutral curve r = r_m + u0·cos2φ1; ``elliptical`` a neutral curve
     offset from a true elliptical cam with the same major- and minor-axis deflection (SPEC.md §4).
     """
 
     _section: ClassVar[str] = "wave_generator"
-    deflection: float = 1.0
+    _old_names: ClassVar[dict[str, str]] = {"deflection": "deflection_coeff"}
+    deflection_coeff: float = 1.0
     shape: str = "cosine"
 
     def __post_init__(self) -> None:
-        _real(self, "deflection", 0.0, 5.0, lo_open=True)
+        _real(self, "deflection_coeff", 0.0, 5.0, lo_open=True)
         _choice(self, "shape", WG_SHAPES)
+
+    @property
+    def deflection(self) -> float:
+        """Deprecated: :attr:`deflection_coeff`."""
+        _deprecated("WaveGenerator.deflection is deprecated, use WaveGenerator.deflection_coeff")
+        return self.deflection_coeff
 
 
 @dataclass(frozen=True, kw_only=True)
-class Analysis:
-    """Settings of the solver and of the backlash definition (SPEC.md §4, §5, §7).
+class AnalysisSettings:
+    """Settings of the solver and of the backlash definition (SPEC.md §4, §5, §7): the
+    ``[analysis]`` section of a design (the results are :class:`swgcad.analysis.MeshAnalysis`).
+    ``Analysis`` is its deprecated old name.
 
     Attributes
     ----------
@@ -324,33 +393,33 @@ class Design:
     gear: Gear = field(default_factory=Gear)
     tooth: Tooth = field(default_factory=Tooth)
     wave_generator: WaveGenerator = field(default_factory=WaveGenerator)
-    analysis: Analysis = field(default_factory=Analysis)
+    analysis: AnalysisSettings = field(default_factory=AnalysisSettings)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or len(self.name) > NAME_MAX_CHARS or not _NAME_RE.fullmatch(self.name):
             raise ParameterError("name", self.name, _NAME_ALLOWED)
-        for fname, typ in (("gear", Gear), ("tooth", Tooth), ("wave_generator", WaveGenerator), ("analysis", Analysis)):
+        for fname, typ in (("gear", Gear), ("tooth", Tooth), ("wave_generator", WaveGenerator), ("analysis", AnalysisSettings)):
             if not isinstance(getattr(self, fname), typ):
                 raise ParameterError(fname, getattr(self, fname), f"a {typ.__name__}")
         bore_min = self.r_m - self.u0 - self.gear.rim_mm / 2
         if not bore_min > 0:
             raise ParameterError(
-                "wave_generator.deflection", self.wave_generator.deflection,
+                "wave_generator.deflection_coeff", self.wave_generator.deflection_coeff,
                 f"a deflection that leaves a bore: r_m - u0 - t/2 = {bore_min:.6g} mm must be > 0 "
-                f"(r_m = {self.r_m:.6g} mm); reduce deflection or rim, or add teeth",
+                f"(r_m = {self.r_m:.6g} mm); reduce deflection_coeff or gear.rim_coeff, or add teeth",
             )  # fmt: skip
         a = self.analysis
         if a.n_phi * a.n_profile > MAX_PHI_X_PROFILE:
             raise ParameterError(
                 "analysis.n_phi", a.n_phi,
-                f"analysis.n_phi * analysis.n_profile <= {_g(MAX_PHI_X_PROFILE)} (here {a.n_phi} * {a.n_profile} = "
-                f"{_g(a.n_phi * a.n_profile)}); the defaults are 1441 and 1200",
+                f"analysis.n_phi * analysis.n_profile <= {_short_count(MAX_PHI_X_PROFILE)} (here {a.n_phi} * {a.n_profile} = "
+                f"{_short_count(a.n_phi * a.n_profile)}); the defaults are 1441 and 1200",
             )  # fmt: skip
         if self.gear.z_circ * a.n_profile > MAX_RING_SAMPLES:
             raise ParameterError(
                 "analysis.n_profile", a.n_profile,
-                f"gear.z_circ * analysis.n_profile <= {_g(MAX_RING_SAMPLES)} (here {self.gear.z_circ} * {a.n_profile} "
-                f"= {_g(self.gear.z_circ * a.n_profile)}); use n_profile <= {MAX_RING_SAMPLES // self.gear.z_circ}",
+                f"gear.z_circ * analysis.n_profile <= {_short_count(MAX_RING_SAMPLES)} (here {self.gear.z_circ} * {a.n_profile} "
+                f"= {_short_count(self.gear.z_circ * a.n_profile)}); use n_profile <= {MAX_RING_SAMPLES // self.gear.z_circ}",
             )  # fmt: skip
         for label, tooth in (("tooth", self.tooth), ("analysis.cs_tooth", self.analysis.cs_tooth)):
             if tooth is None:
@@ -368,7 +437,7 @@ class Design:
     @property
     def u0(self) -> float:
         """Radial deflection at the major axis, mm."""
-        return self.wave_generator.deflection * self.gear.module_mm
+        return self.wave_generator.deflection_coeff * self.gear.module_mm
 
     @property
     def h_a(self) -> float:
@@ -423,6 +492,7 @@ class Design:
         for head, sub in parts.items():
             if head not in ("gear", "tooth", "wave_generator", "analysis"):
                 raise ParameterError(head, sub, "one of gear, tooth, wave_generator, analysis")
+            sub = _new_keys(type(getattr(self, head)), sub, head)
             top[head] = _replace_checked(getattr(self, head), sub, head)
         return _replace_checked(self, top, "design")
 
@@ -447,19 +517,20 @@ def _drop_none(d: dict[str, Any]) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- (de)serialisation
-_SECTIONS: dict[str, type] = {"gear": Gear, "tooth": Tooth, "wave_generator": WaveGenerator, "analysis": Analysis}
+_SECTIONS: dict[str, type] = {"gear": Gear, "tooth": Tooth, "wave_generator": WaveGenerator, "analysis": AnalysisSettings}
 
 
-def _build(cls: type, data: Any, where: str) -> Any:
+def _build(cls: type, data: Any, where: str, what: str = "key") -> Any:
     if not isinstance(data, dict):
         raise ParameterError(where, data, "a table of keys")
+    data = _new_keys(cls, data, where, what)
     names = {f.name for f in fields(cls)}
     unknown = sorted(set(data) - names)
     if unknown:
         raise ParameterError(f"{where}.{unknown[0]}", data[unknown[0]], "a known key: " + ", ".join(sorted(names)))
     kwargs = dict(data)
-    if cls is Analysis and "cs_tooth" in kwargs:
-        kwargs["cs_tooth"] = _build(Tooth, kwargs["cs_tooth"], "analysis.cs_tooth")
+    if cls is AnalysisSettings and "cs_tooth" in kwargs:
+        kwargs["cs_tooth"] = _build(Tooth, kwargs["cs_tooth"], "analysis.cs_tooth", what)
     try:
         return cls(**kwargs)
     except ParameterError as err:
@@ -467,14 +538,19 @@ def _build(cls: type, data: Any, where: str) -> Any:
 
 
 def design_from_dict(data: dict[str, Any]) -> Design:
-    """Build a :class:`Design` from a nested dict; unknown keys raise ParameterError."""
+    """Build a :class:`Design` from a nested dict; unknown keys raise ParameterError.  An old key
+    name (``gear.rim``, ``wave_generator.deflection``) loads with a :class:`SwgcadDeprecationWarning`."""
+    return _design_from_dict(data, "key")
+
+
+def _design_from_dict(data: dict[str, Any], what: str) -> Design:
     if not isinstance(data, dict):
         raise ParameterError("design", data, "a table with gear, tooth, wave_generator, analysis")
     allowed = {"name", *_SECTIONS}
     unknown = sorted(set(data) - allowed)
     if unknown:
         raise ParameterError(unknown[0], data[unknown[0]], "a known key: " + ", ".join(sorted(allowed)))
-    kwargs: dict[str, Any] = {k: _build(cls, data[k], k) for k, cls in _SECTIONS.items() if k in data}
+    kwargs: dict[str, Any] = {k: _build(cls, data[k], k, what) for k, cls in _SECTIONS.items() if k in data}
     if "name" in data:
         kwargs["name"] = data["name"]
     return Design(**kwargs)
@@ -505,7 +581,7 @@ def load_design(path: str | Path) -> Design:
         why = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise ParameterError("params file", str(p), f"valid {kind} ({why})") from err
     try:
-        return design_from_dict(data)
+        return _design_from_dict(data, f"{kind} key")
     except RecursionError as err:  # pragma: no cover - the parsers refuse deeper nesting first
         raise ParameterError("params file", str(p), f"valid {kind} nested at most a few levels deep") from err
 
@@ -539,21 +615,28 @@ def save_design(design: Design, path: str | Path) -> Path:
 
 # --------------------------------------------------------------------------- presets
 def _paper(name: str, **tooth_and_wg: float) -> Design:
-    wg = {"deflection": tooth_and_wg.pop("deflection")}
+    wg = {"deflection_coeff": tooth_and_wg.pop("deflection_coeff")}
     return Design(name=name, tooth=Tooth(**tooth_and_wg), wave_generator=WaveGenerator(**wg))
 
 
 PRESETS: dict[str, Design] = {
     # The seed's table (§2.2); SPEC.md §1 defaults for everything the seed does not give.
     "paper-initial": _paper(
-        "paper-initial", addendum=0.65, deflection=1.0, rho_convex=1.4, rho_concave=1.8,
+        "paper-initial", addendum=0.65, deflection_coeff=1.0, rho_convex=1.4, rho_concave=1.8,
         line_height=0.14, profile_angle_deg=11.0,
     ),
     "paper-optimized": _paper(
-        "paper-optimized", addendum=0.619, deflection=0.9987, rho_convex=1.4562,
+        "paper-optimized", addendum=0.619, deflection_coeff=0.9987, rho_convex=1.4562,
         rho_concave=1.786, line_height=0.1404, profile_angle_deg=10.999,
     ),
 }  # fmt: skip
+
+
+def __getattr__(name: str) -> Any:
+    if name == "Analysis":  # the old name of AnalysisSettings
+        _deprecated("swgcad.params.Analysis is deprecated, use AnalysisSettings")
+        return AnalysisSettings
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def preset(name: str) -> Design:

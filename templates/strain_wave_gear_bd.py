@@ -12,7 +12,7 @@ module_mm = 0.35
 z_flex = 160
 z_circ = 162
 face_width_mm = 10.0
-deflection = 1.0
+deflection_coeff = 1.0
 addendum = 0.65
 rho_convex = 1.4
 rho_concave = 1.8
@@ -26,7 +26,7 @@ design = swgcad.Design(
     gear=swgcad.Gear(module_mm=module_mm, z_flex=int(z_flex), z_circ=int(z_circ), face_width_mm=face_width_mm),
     tooth=swgcad.Tooth(addendum=addendum, rho_convex=rho_convex, rho_concave=rho_concave, line_height=line_height,
                        profile_angle_deg=profile_angle_deg),  # fmt: skip
-    wave_generator=swgcad.WaveGenerator(deflection=deflection),
+    wave_generator=swgcad.WaveGenerator(deflection_coeff=deflection_coeff),
 )
 shapes = swgcad.build(design, variant=variant).to_build123d()  # {"fs", "cs", "wg"} build123d shapes
 names = {"fs": "flexspline", "cs": "circular_spline", "wg": "wave_generator"}

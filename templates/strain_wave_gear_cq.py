@@ -12,7 +12,7 @@ module_mm = 0.35  # module m
 z_flex = 160  # flexspline teeth
 z_circ = 162  # circular spline teeth (z_circ - z_flex even)
 face_width_mm = 10.0  # tooth face width b
-deflection = 1.0  # radial deformation coefficient w* (u0 = w*·m)
+deflection_coeff = 1.0  # radial deflection coefficient w* (u0 = w*·m)
 addendum = 0.65  # FS addendum coefficient h_a*
 rho_convex = 1.4  # convex (tip) arc radius coefficient
 rho_concave = 1.8  # concave (root) arc radius coefficient
@@ -29,7 +29,7 @@ design = swgcad.Design(
     gear=swgcad.Gear(module_mm=module_mm, z_flex=int(z_flex), z_circ=int(z_circ), face_width_mm=face_width_mm),
     tooth=swgcad.Tooth(addendum=addendum, rho_convex=rho_convex, rho_concave=rho_concave, line_height=line_height,
                        profile_angle_deg=profile_angle_deg),  # fmt: skip
-    wave_generator=swgcad.WaveGenerator(deflection=deflection),
+    wave_generator=swgcad.WaveGenerator(deflection_coeff=deflection_coeff),
 )
 parts = swgcad.build(design, variant=variant)
 flexspline = parts.deformed_fs(wg_angle_deg) if deformed and variant == "ring" else parts.fs

@@ -39,7 +39,7 @@ def test_interfering_design_is_caught_at_the_teeth_the_analysis_names():
 
 def test_skipping_teeth_outside_the_engagement_window_loses_nothing():
     """The bound: a tooth whose tip stays below the CS tip circle never overlaps the CS."""
-    for d in (_dca(), preset("paper-initial").with_(**{"wave_generator.deflection": 1.2})):
+    for d in (_dca(), preset("paper-initial").with_(**{"wave_generator.deflection_coeff": 1.2})):
         full = check_design(d, n_psi=12, window_only=False)
         fast = check_design(d, n_psi=12)
         assert fast.teeth == full.teeth

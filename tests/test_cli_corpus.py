@@ -83,7 +83,7 @@ JSON = {
     "list_for_number": ('{"tooth": {"addendum": [0.6]}}', "tooth.addendum"),
     "nested_value": ('{"tooth": {"addendum": ' + "[" * 500 + "]" * 500 + "}}", "tooth.addendum"),
     "wrong_section_type": ('{"analysis": "dca"}', "analysis"),
-    "wg_deflection": ('{"wave_generator": {"deflection": -1}}', "wave_generator.deflection"),
+    "wg_deflection": ('{"wave_generator": {"deflection_coeff": -1}}', "wave_generator.deflection_coeff"),
     "name_nul": ('{"name": "a\\u0000b"}', "name"),
     "name_dot": ('{"name": "."}', "name"),
     "nul_byte": ('{"gear": {}}\0', "valid JSON"),

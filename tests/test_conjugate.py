@@ -197,7 +197,7 @@ def test_elliptical_wave_generator_solves():
 
 def test_no_mesh_is_a_clear_error():
     # a tiny deflection: the FS tooth never reaches into the CS tooth space
-    d = preset("paper-initial").with_(**{"wave_generator.deflection": 0.05})
+    d = preset("paper-initial").with_(**{"wave_generator.deflection_coeff": 0.05})
     with pytest.raises(ParameterError, match="mesh"):
         solve(d)
 
@@ -215,10 +215,10 @@ def test_unknown_mapping_is_a_clear_error():
         ({"gear.module_mm": 1.0}, 2e-6),
         ({"wave_generator.shape": "elliptical"}, 2e-6),
         # the conjugate flank stops short of the tip circle: the tip-corner trajectory closes it
-        ({"wave_generator.deflection": 0.8}, 2e-6),
+        ({"wave_generator.deflection_coeff": 0.8}, 2e-6),
         # contact on the negative-φ1 side; the apex point sits where the A trajectory turns in R,
         # where Θ(R) is steepest: measured 0.023 µm there
-        ({"wave_generator.deflection": 1.2}, 5e-5),
+        ({"wave_generator.deflection_coeff": 1.2}, 5e-5),
     ],
 )
 def test_cs_outline_never_cuts_into_the_swept_region(changes, tol_mm):
@@ -234,7 +234,7 @@ def test_cs_outline_never_cuts_into_the_swept_region(changes, tol_mm):
 
 
 def test_root_interference_is_a_clear_error():
-    d = preset("paper-initial").with_(**{"wave_generator.deflection": 1.5})
+    d = preset("paper-initial").with_(**{"wave_generator.deflection_coeff": 1.5})
     with pytest.raises(ParameterError, match="root land"):
         solve(d)
 

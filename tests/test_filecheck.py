@@ -88,7 +88,7 @@ def test_exported_files_pass_and_an_interfering_pose_is_caught(stls):
     assert st["fs_tip_radius_mm"] == pytest.approx(28.2173, abs=1e-4)
     assert st["cs_root_radius_mm"] == pytest.approx(28.6537, abs=1e-4)
     # the same meshes under 3 % more deflection than the CS was made for (a coning cup's open end)
-    dd = d.with_(**{"wave_generator.deflection": d.wave_generator.deflection * 1.03})
+    dd = d.with_(**{"wave_generator.deflection_coeff": d.wave_generator.deflection_coeff * 1.03})
     bad = check_files(out / "fs.stl", out / "cs.stl", dd, n_psi=8)
     ref = check_design(dd, n_psi=8, cs=cs_curve(d))
     assert bad.interferes and ref.interferes
@@ -102,7 +102,7 @@ def test_exported_files_pass_and_an_interfering_pose_is_caught(stls):
     for w in range(8):  # only the shallowest overlaps, at the ends of the contact zone, are dropped
         assert set(worst.teeth[w]) <= set(bad.teeth[w]) and len(worst.teeth[w]) >= len(bad.teeth[w]) // 2
     assert worst.overlap_area_mm2.max() >= 0.9 * bad.overlap_area_mm2.max()
-    d1 = d.with_(**{"wave_generator.deflection": d.wave_generator.deflection * 1.01})
+    d1 = d.with_(**{"wave_generator.deflection_coeff": d.wave_generator.deflection_coeff * 1.01})
     assert check_files(
         out / "fs.stl", out / "cs.stl", d1, n_psi=8, chord_mm=CHORD_MAX_MODULES * d.gear.module_mm
     ).interferes

@@ -16,7 +16,7 @@ from swgcad.params import (
     MAX_CHECK_POSES,
     MAX_RING_SAMPLES,
     NAME_MAX_CHARS,
-    Analysis,
+    AnalysisSettings,
     Design,
     Gear,
     WaveGenerator,
@@ -101,10 +101,10 @@ def test_wave_generator_errors_name_the_key_of_the_file():
         WaveGenerator(shape="triangle")
     assert e.value.field == "wave_generator.shape"
     with pytest.raises(ParameterError) as e:
-        design_from_dict({"wave_generator": {"deflection": math.nan}})
-    assert e.value.field == "wave_generator.deflection"
+        design_from_dict({"wave_generator": {"deflection_coeff": math.nan}})
+    assert e.value.field == "wave_generator.deflection_coeff"
     with pytest.raises(ParameterError) as e:
-        Analysis(mapping=["distributed"])  # unhashable, not a string
+        AnalysisSettings(mapping=["distributed"])  # unhashable, not a string
     assert e.value.field == "analysis.mapping"
 
 
@@ -138,7 +138,7 @@ def test_ring_product_is_bounded_before_allocating():
 
 def test_phi_profile_product_names_both_fields():
     with pytest.raises(ParameterError) as e:
-        Design(analysis=Analysis(n_phi=1_000_000, n_profile=1000))
+        Design(analysis=AnalysisSettings(n_phi=1_000_000, n_profile=1000))
     assert "analysis.n_phi" in str(e.value) and "analysis.n_profile" in str(e.value)
 
 

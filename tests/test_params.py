@@ -5,7 +5,7 @@ import pytest
 
 from swgcad import ParameterError
 from swgcad.params import (
-    Analysis,
+    AnalysisSettings,
     Design,
     Gear,
     Tooth,
@@ -31,11 +31,11 @@ from swgcad.params import (
         (Tooth, "profile_angle_deg", 45.0),
         (Tooth, "pitch_thickness", 0.0),
         (Tooth, "line_position", 1.5),
-        (WaveGenerator, "deflection", 0.0),
+        (WaveGenerator, "deflection_coeff", 0.0),
         (WaveGenerator, "shape", "triangular"),
-        (Analysis, "mapping", "linear"),
-        (Analysis, "cs", "involute"),
-        (Analysis, "n_profile", 3),
+        (AnalysisSettings, "mapping", "linear"),
+        (AnalysisSettings, "cs", "involute"),
+        (AnalysisSettings, "n_profile", 3),
     ],
 )
 def test_bad_field_names_field_value_and_range(factory, field, value):
@@ -85,11 +85,11 @@ def test_geometrically_impossible_profile_is_rejected(changes, field):
 
 def test_presets_are_the_seed_table():
     opt = preset("paper-optimized")
-    assert (opt.tooth.addendum, opt.wave_generator.deflection) == (0.619, 0.9987)
+    assert (opt.tooth.addendum, opt.wave_generator.deflection_coeff) == (0.619, 0.9987)
     assert (opt.tooth.rho_convex, opt.tooth.rho_concave, opt.tooth.line_height) == (1.4562, 1.786, 0.1404)
     assert opt.tooth.profile_angle_deg == 10.999
     ini = preset("paper-initial")
-    assert ini.gear == Gear(module_mm=0.35, z_flex=160, z_circ=162, face_width_mm=10.0, rim=2.0)
+    assert ini.gear == Gear(module_mm=0.35, z_flex=160, z_circ=162, face_width_mm=10.0, rim_coeff=2.0)
     with pytest.raises(ParameterError, match="one of"):
         preset("paper")
 
@@ -100,7 +100,7 @@ def test_round_trip_is_exact(tmp_path, suffix):
         name="rt",
         **{"tooth.pitch_thickness": math.pi / 2 + 1e-13, "analysis.cs": "dca", "analysis.design_mapping": "classical"},
     )
-    d = d.with_(analysis=Analysis(cs="dca", cs_tooth=Tooth(addendum=0.6 + 1e-15), flank_allowance_um=0.3))
+    d = d.with_(analysis=AnalysisSettings(cs="dca", cs_tooth=Tooth(addendum=0.6 + 1e-15), flank_allowance_um=0.3))
     p = save_design(d, tmp_path / f"d{suffix}")
     back = load_design(p)
     assert back == d

@@ -89,7 +89,7 @@ gear_box = st.tuples(st.floats(0.1, 3.0), st.integers(30, 200).map(lambda z: 2 *
 def _design(gear, tooth):
     module, z, rim = gear
     try:
-        return Design(gear=Gear(module_mm=module, z_flex=z, z_circ=z + 2, rim=rim), tooth=tooth)
+        return Design(gear=Gear(module_mm=module, z_flex=z, z_circ=z + 2, rim_coeff=rim), tooth=tooth)
     except ParameterError:
         assume(False)
 

@@ -30,7 +30,7 @@ def _valid(shape) -> bool:
 
 
 def test_cq_template_through_cqgi_with_overridden_parameters():
-    out = _run("strain_wave_gear_cq.py", {**SMALL, "deflection": 1.0, "wg_angle_deg": 15.0})
+    out = _run("strain_wave_gear_cq.py", {**SMALL, "deflection_coeff": 1.0, "wg_angle_deg": 15.0})
     names = [r.options.get("name") for r in out]
     assert names == ["circular_spline", "flexspline", "wave_generator"]
     assert all(_valid(r.shape) for r in out)

@@ -165,7 +165,7 @@ def test_every_branch_two_point_gets_a_finite_clearance_and_g2_matches_brute_for
     addendum, deflection, rho_convex, mapping
 ):
     try:
-        d = preset("paper-initial").with_(**{"tooth.addendum": addendum, "wave_generator.deflection": deflection,
+        d = preset("paper-initial").with_(**{"tooth.addendum": addendum, "wave_generator.deflection_coeff": deflection,
                                             "tooth.rho_convex": rho_convex, "analysis.n_profile": 400})  # fmt: skip
         moving = solve(d, mapping=mapping)
         curve = curve_from_solve(solve(d))
@@ -212,7 +212,7 @@ def test_phi1_of_phi_converges_at_large_pose_counts():
     m=st.sampled_from([0.1, 0.35, 2.0]),
 )
 def test_analysis_trajectory_and_booleans_agree_in_sign_and_depth(kind, addendum, deflection, m):
-    changes = {"tooth.addendum": addendum, "wave_generator.deflection": deflection, "gear.module_mm": m}
+    changes = {"tooth.addendum": addendum, "wave_generator.deflection_coeff": deflection, "gear.module_mm": m}
     changes.update({
         "envelope": {}, "allowance+": {"analysis.flank_allowance_um": 2.0 * m},
         "allowance-": {"analysis.flank_allowance_um": -2.0 * m}, "classical": {"analysis.design_mapping": "classical"},
@@ -246,7 +246,7 @@ def test_analysis_trajectory_and_booleans_agree_in_sign_and_depth(kind, addendum
 _BOX = {
     "gear.module_mm": st.one_of(st.just(0.05), st.just(100.0), st.floats(0.05, 100.0)),
     "gear.z_flex": st.one_of(st.just(20), st.integers(20, 400)),
-    "gear.rim": st.floats(0.5, 50.0),
+    "gear.rim_coeff": st.floats(0.5, 50.0),
     "tooth.addendum": st.floats(0.01, 2.0),
     "tooth.clearance": st.floats(0.0, 1.0),
     "tooth.rho_convex": st.floats(0.05, 20.0),
@@ -255,7 +255,7 @@ _BOX = {
     "tooth.profile_angle_deg": st.floats(0.0, 44.9),
     "tooth.pitch_thickness": st.floats(0.5, 2.6),
     "tooth.line_position": st.floats(0.0, 1.0),
-    "wave_generator.deflection": st.floats(0.05, 5.0),
+    "wave_generator.deflection_coeff": st.floats(0.05, 5.0),
     "wave_generator.shape": st.sampled_from(["cosine", "elliptical"]),
     "analysis.mapping": st.sampled_from(["distributed", "seed", "arc-length", "classical"]),
     "analysis.cs": st.sampled_from(["envelope", "dca"]),

@@ -278,6 +278,6 @@ def check_coning(design: Design, *, slices: tuple[float, ...], n_psi: int = 360)
     cs = cs_curve(design)
     out = {}
     for f in slices:
-        d = design.with_(**{"wave_generator.deflection": design.wave_generator.deflection * f})
+        d = design.with_(**{"wave_generator.deflection_coeff": design.wave_generator.deflection_coeff * f})
         out[f] = check_design(d, n_psi=n_psi, cs=cs)
     return out

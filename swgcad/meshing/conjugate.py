@@ -430,14 +430,14 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
     r_major = float(kin.curve.r(np.array(0.0)))
     if r_major + g.D[1] >= r_tip:
         raise ParameterError(
-            "wave_generator.deflection", design.wave_generator.deflection,
+            "wave_generator.deflection_coeff", design.wave_generator.deflection_coeff,
             f"a tooth that meshes without root interference: at the major axis the FS root land "
             f"(r = {r_major + g.D[1]:.6g} mm) reaches the CS tip circle r_a2 = {r_tip:.6g} mm; "
             "reduce deflection or addendum",
         )  # fmt: skip
     if r_major + g.A[1] >= r_root:
         raise ParameterError(
-            "wave_generator.deflection", design.wave_generator.deflection,
+            "wave_generator.deflection_coeff", design.wave_generator.deflection_coeff,
             f"a tooth that meshes with tip clearance: at the major axis the FS tip (r = {r_major + g.A[1]:.6g} mm) "
             f"reaches the CS root circle r_f2 = {r_root:.6g} mm; reduce deflection or increase clearance",
         )  # fmt: skip

@@ -49,7 +49,7 @@ class NeutralCurve:
         a = r_m + u0 - offset
         b = r_m - u0 - offset
         if b <= 0:
-            raise ParameterError("wave_generator.deflection", u0, "u0 smaller than the bore radius")
+            raise ParameterError("wave_generator.deflection_coeff", u0, "u0 smaller than the bore radius")
         phi1 = np.pi * np.arange(n) / n  # one period of r (period π)
         tau = np.arctan2(a * np.sin(phi1), b * np.cos(phi1))
 

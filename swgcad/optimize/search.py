@@ -26,7 +26,7 @@ __all__ = ["VARIABLES", "DesignSpace", "Objective", "Evaluation", "OptimizationR
 # name -> (section, field, default bounds around the paper case)
 VARIABLES: dict[str, tuple[str, str, tuple[float, float]]] = {
     "addendum": ("tooth", "addendum", (0.50, 0.80)),
-    "deflection": ("wave_generator", "deflection", (0.90, 1.10)),
+    "deflection_coeff": ("wave_generator", "deflection_coeff", (0.90, 1.10)),
     "rho_convex": ("tooth", "rho_convex", (1.00, 2.00)),
     "rho_concave": ("tooth", "rho_concave", (1.20, 2.40)),
     "line_height": ("tooth", "line_height", (0.00, 0.30)),
