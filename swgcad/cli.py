@@ -14,7 +14,11 @@ Exit status (each has one meaning):
 143   terminated (SIGTERM); no partial file is left
 ====  ==========================================================================================
 
-Every numeric flag is checked where it enters (finite, in range).  Each run records the files it
+Every numeric flag is checked where it enters (finite, in range).  A flag is spelt like the API
+keyword it becomes (``--n-psi`` ↔ ``n_psi``, ``--wg-angle-deg`` ↔ ``wg_angle_deg``, ``--chord-mm`` ↔
+``chord_mm``); an old spelling (``--angles``, ``--wg-angle``, ``--chord-um``) still works and
+prints one line ``swgcad: note: … is deprecated, use …`` on stderr, as does an old key of a design
+file (the library's :class:`~swgcad.params.SwgcadDeprecationWarning`).  Each run records the files it
 wrote in ``swgcad-manifest.json`` in its output folder and removes the files an earlier run of the
 same command, or of another design, left there (see :class:`swgcad._io.OutputRun`).  Progress
 and status lines go to stderr only when it is a terminal.
@@ -27,6 +31,7 @@ import math
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -36,6 +41,7 @@ from .params import (
     MAPPINGS,
     PRESETS,
     Design,
+    SwgcadDeprecationWarning,
     check_path,
     check_pose_budget,
     load_design,
@@ -107,6 +113,42 @@ class _Parser(argparse.ArgumentParser):
             msg = msg[len("argument ") :]
         sys.stderr.write(f"swgcad: error: {msg} (see {self.prog} --help)\n")
         raise SystemExit(EXIT_BAD_INPUT)
+
+
+class _Renamed(argparse.Action):
+    """Store the value; an old spelling in ``old`` still works, with a note on stderr."""
+
+    def __init__(self, option_strings: list[str], dest: str, *, old: Sequence[str] = (), new: str | None = None,
+                 **kwargs) -> None:  # fmt: skip
+        self.old, self.new = tuple(old), new
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        if option_string in self.old:
+            _note(f"{option_string} is deprecated, use {self.new or self.option_strings[0]}")
+        setattr(namespace, self.dest, values)
+
+
+def _note(text: str) -> None:
+    """One line ``swgcad: note: …`` on stderr (a deprecated name was used)."""
+    _status.done()
+    sys.stderr.write("swgcad: note: " + " ".join(str(text).split()) + "\n")
+
+
+def _chord_mm(args: argparse.Namespace) -> tuple[float, str]:
+    """The chord tolerance in mm and the flag it came from (``--chord-um`` is the old spelling, in µm)."""
+    if args.chord_um is not None:
+        return args.chord_um * 1e-3, "--chord-um"
+    return args.chord_mm, "--chord-mm"
+
+
+def _chord_args(p: argparse.ArgumentParser, help_text: str) -> None:
+    grp = p.add_mutually_exclusive_group()
+    grp.add_argument("--chord-mm", type=_float_flag(1e-5, 1.0), default=1e-3, metavar="MM",
+                     help=help_text + " (--chord-um: the old flag, in µm)")  # fmt: skip
+    grp.add_argument("--chord-um", type=_float_flag(0.01, 1000.0), default=None, action=_Renamed,
+                     old=("--chord-um",), new="--chord-mm (in mm: --chord-um 1 = --chord-mm 0.001)",
+                     help=argparse.SUPPRESS)  # fmt: skip
 
 
 class _Status:
@@ -188,7 +230,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
     design = _load(args)
     out = _out_dir(args, design)
     tooth = flex_tooth(design)
-    g = tooth.geometry
+    geom = tooth.geometry
     s, xy, n = tooth.sample(args.points)
     seg = tooth.segment(s)
     settings = {"design": design.name, "points": int(len(s)), "frame": "S1 (mm, origin on the neutral line)"}
@@ -204,12 +246,12 @@ def cmd_profile(args: argparse.Namespace) -> int:
     rows = [
         ("r_m (neutral radius)", f"{design.r_m:.4f} mm"),
         ("y_p (neutral to pitch)", f"{design.y_p:.4f} mm"),
-        ("l_a/m, e_a/m", f"{g.l_a / m:.4f}, {g.e_a / m:.4f}"),
-        ("l_f/m, e_f/m", f"{g.l_f / m:.4f}, {g.e_f / m:.4f}"),
-        ("theta_A, theta_D", f"{math.degrees(g.theta_A):.3f} deg, {math.degrees(g.theta_D):.3f} deg"),
-        ("l1, l2, l3", f"{g.l1:.4f}, {g.l2:.4f}, {g.l3:.4f} mm"),
-        ("x_A (half top land)", f"{g.x_A:.4f} mm"),
-        ("x_D (root end)", f"{g.x_D:.4f} mm"),
+        ("l_a/m, e_a/m", f"{geom.l_a / m:.4f}, {geom.e_a / m:.4f}"),
+        ("l_f/m, e_f/m", f"{geom.l_f / m:.4f}, {geom.e_f / m:.4f}"),
+        ("theta_A, theta_D", f"{math.degrees(geom.theta_A):.3f} deg, {math.degrees(geom.theta_D):.3f} deg"),
+        ("l1, l2, l3", f"{geom.l1:.4f}, {geom.l2:.4f}, {geom.l3:.4f} mm"),
+        ("x_A (half top land)", f"{geom.x_A:.4f} mm"),
+        ("x_D (root end)", f"{geom.x_D:.4f} mm"),
         ("written to", str(out)),
     ]
     print(_table(rows, f"flexspline tooth: {design.name}"))
@@ -218,12 +260,10 @@ def cmd_profile(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------- conjugate
 def cmd_conjugate(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from .geometry.profile import flex_tooth
     from .io.plots import plot_conjugate_zones, plot_cs_profile, save_figure
     from .io.report import conjugate_zone_rows
-    from .io.tables import write_csv, write_json
+    from .io.tables import write_cs_flank_csv, write_csv, write_json
     from .meshing.conjugate import solve
     from .meshing.kinematics import kinematics
 
@@ -244,13 +284,8 @@ def cmd_conjugate(args: argparse.Namespace) -> int:
     comments = [f"{k}={v}" for k, v in settings.items()]
     one = cs.outline_one(24)
     write_csv(out / "cs_profile.csv", ["x_mm", "y_mm"], [one[:, 0], one[:, 1]],
-              ["swgcad circular spline, one pitch in S2 (tooth space on +Y2)", *comments])  # fmt: skip
-    v = cs.valid
-    order = np.argsort(np.hypot(cs.points[v, 0], cs.points[v, 1]))
-    write_csv(out / "cs_flank.csv", ["x_mm", "y_mm", "nx", "ny", "s_mm", "phi1_deg", "branch"],
-              [cs.points[v][order, 0], cs.points[v][order, 1], cs.normals[v][order, 0], cs.normals[v][order, 1],
-               cs.s[v][order], np.degrees(cs.phi1[v][order]), cs.branch[v][order]],
-              ["swgcad right CS flank: conjugate points on the CS, ordered by radius", *comments])  # fmt: skip
+              ["swgcad circular_spline, one pitch in S2 (tooth space on +Y2)", *comments])  # fmt: skip
+    write_cs_flank_csv(out / "cs_flank.csv", cs)
     rows = conjugate_zone_rows(results)
     header = list(rows[0].keys())
     write_csv(out / "conjugate_zones.csv", header, [[r[h] for r in rows] for h in header],
@@ -316,7 +351,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     for a in worst:
         inter = a.summary()["interference"]
         what = (
-            f"{inter['min_clearance_um']:.4f} µm at φ1 = {inter['at_phi1_deg']:.3f}° ({inter['kind']}, FS "
+            f"{inter['min_clearance_um']:.4f} µm at φ1 = {inter['at_phi1_deg']:.3f}° ({inter['kind']}, flexspline "
             f"{inter['fs_feature']})"
             if inter
             else f"trajectory overlap {a.trajectory.max_overlap_mm * 1e3:.4f} µm"
@@ -471,17 +506,18 @@ def cmd_design(args: argparse.Namespace) -> int:
 
     parts = build_parts(design, variant=args.variant, bolt_holes=bolts, progress=progress)
     _status.line(f"exporting {', '.join(formats)} …  {time.perf_counter() - t0:.1f} s")
-    written = export_all(parts, out, formats, chord_mm=args.chord_um * 1e-3, psi_deg=args.wg_angle,
+    chord_mm, _ = _chord_mm(args)
+    written = export_all(parts, out, formats, chord_mm=chord_mm, psi_deg=args.wg_angle_deg,
                          cs_as="polyline" if args.dxf_polyline else "spline")  # fmt: skip
     _status.done()
     write_json(out / "cad_report.json", {"design": design.to_dict(), "parts": parts.report, "exports": written,
-                                          "chord_um": args.chord_um, "wg_angle_deg": args.wg_angle})  # fmt: skip
+                                          "chord_mm": chord_mm, "wg_angle_deg": args.wg_angle_deg})  # fmt: skip
     r = parts.report
     rows = [
         ("flexspline", f"volume {r['fs_volume_mm3']:.3f} mm3, bore {r['fs_bore_diameter_mm']:.4f} mm"),
-        ("circular spline", f"volume {r['cs_volume_mm3']:.3f} mm3, OD {r['cs_outer_diameter_mm']:.3f} mm"),
-        ("CS flank B-spline", f"max deviation {r['cs_fit_max_dev_um']:.4f} µm from the conjugate points"),
-        ("wave generator", f"volume {r['wg_volume_mm3']:.3f} mm3, bearing {r['wg_bearing_mm']:.3f} mm"),
+        ("circular_spline", f"volume {r['cs_volume_mm3']:.3f} mm3, OD {r['cs_outer_diameter_mm']:.3f} mm"),
+        ("circular_spline flank", f"B-spline, max deviation {r['cs_fit_max_dev_um']:.4f} µm from the conjugate points"),
+        ("wave_generator", f"volume {r['wg_volume_mm3']:.3f} mm3, bearing {r['wg_bearing_mm']:.3f} mm"),
         ("files", f"{len(written['files'])} in {out}"),
         ("time", f"{time.perf_counter() - t0:.1f} s"),
     ]
@@ -500,30 +536,33 @@ def cmd_check(args: argparse.Namespace) -> int:
     from .io.tables import write_json
     from .meshing.cs import cs_curve
 
-    if not 8 <= args.angles <= 100_000:
-        raise ParameterError("--angles", args.angles, "a whole number in [8, 100000]")
+    if not 8 <= args.n_psi <= 100_000:
+        raise ParameterError("--n-psi", args.n_psi, "a whole number in [8, 100000]")
     if args.meshes and len(args.meshes) != 2:
         raise ParameterError("meshes", args.meshes, "two meshes, FS.stl CS.stl (or none to check the design itself)")
     for m in args.meshes:
         check_path(m, "mesh file")
     design = _load(args)
-    check_pose_budget(args.angles, design.gear.z_flex, "--angles")
+    check_pose_budget(args.n_psi, design.gear.z_flex, "--n-psi")
     out = _out_dir(args, design)
     cs = cs_curve(design)
     if args.meshes:
         from .check.files import check_files, chord_bounds_mm
 
         lo, hi = chord_bounds_mm(design)
-        if not lo <= args.chord_um * 1e-3 <= hi:
-            raise ParameterError("--chord-um", args.chord_um,
-                                 f"in [{lo * 1e3:.4g}, {hi * 1e3:.4g}] µm for this design (at most 0.003·m: a coarser "
-                                 "mesh tolerance would hide real interference); export and check with a finer chord")  # fmt: skip
-        res = check_files(args.meshes[0], args.meshes[1], design, n_psi=args.angles, chord_mm=args.chord_um * 1e-3)
-        st = {"design": design.name, "fs_stl": args.meshes[0], "cs_stl": args.meshes[1], "n_psi": args.angles}
+        chord_mm, flag = _chord_mm(args)
+        if not lo <= chord_mm <= hi:
+            unit = 1e3 if flag == "--chord-um" else 1.0
+            raise ParameterError(flag, chord_mm * unit,
+                                 f"in [{lo * unit:.4g}, {hi * unit:.4g}] {'µm' if unit != 1 else 'mm'} for this design "
+                                 "(at most 0.003·m: a coarser mesh tolerance would hide real interference); export "
+                                 "and check with a finer chord")  # fmt: skip
+        res = check_files(args.meshes[0], args.meshes[1], design, n_psi=args.n_psi, chord_mm=chord_mm)
+        st = {"design": design.name, "fs_stl": args.meshes[0], "cs_stl": args.meshes[1], "n_psi": args.n_psi}
         save_figure(plot_check(res, st), out / "check", ("png", "svg"))
     else:
-        res = check_design(design, n_psi=args.angles, cs=cs)
-        st = {"design": design.name, "cs_definition": cs.settings.get("cs_definition"), "n_psi": args.angles}
+        res = check_design(design, n_psi=args.n_psi, cs=cs)
+        st = {"design": design.name, "cs_definition": cs.settings.get("cs_definition"), "n_psi": args.n_psi}
         save_figure(plot_check(res, st), out / "check", ("png", "svg"))
         q, patch, k, psi_deg, overlap = worst_tooth_pose(design, res, cs)
         save_figure(plot_worst(q, patch, k, psi_deg, st, overlap), out / "check_worst", ("png", "svg"))
@@ -536,14 +575,14 @@ def cmd_check(args: argparse.Namespace) -> int:
     verdict = "INTERFERENCE" if res.interferes else "no interference"
     bad_angles = [float(np.degrees(p)) for p, t in zip(res.psi, res.teeth) if t] if res.interferes else []
     md = [f"# swgcad interference check: {design.name}", "", f"**Verdict: {verdict}**", "",
-          f"- WG angles checked: {args.angles} over a revolution; tooth positions intersected: {res.n_checked}",
+          f"- WG angles checked (n_psi): {args.n_psi} over a revolution; tooth positions intersected: {res.n_checked}",
           f"- worst angle: ψ = {w['psi_deg']:.3f}°, overlap {w['overlap_area_mm2'] * 1e6:.3f} µm² "
           f"({w['overlap_volume_mm3']:.3e} mm³), teeth {w['teeth']}",
           f"- minimum clearance over the revolution: {float(res.min_clearance_mm.min()) * 1e3:.4f} µm"
           + ("" if args.meshes else f" (signed clearance of swgcad.clearance; interference below "
                                      f"−{res.settings['clear_tol_mm'] * 1e3:.4g} µm = −6e-5·m)"),
-          *([f"- registration of the meshes: FS {res.settings.get('fs_registration_offset_deg', float('nan')):.3g}°, "
-             f"CS {res.settings.get('cs_registration_offset_deg', float('nan')):.3g}° off the design"]
+          *([f"- registration of the meshes: flexspline {res.settings.get('fs_registration_offset_deg', float('nan')):.3g}°, "
+             f"circular_spline {res.settings.get('cs_registration_offset_deg', float('nan')):.3g}° off the design"]
             if args.meshes else []),
           f"- angles with interference: {len(bad_angles)}", "",
           "![overlap and clearance](check.png)", "", "" if args.meshes else "![worst tooth](check_worst.png)", "",
@@ -610,10 +649,10 @@ def build_parser() -> argparse.ArgumentParser:
     sd.add_argument(
         "--formats", default="step,stl,dxf", help="comma list of step, stl, dxf, svg (default step,stl,dxf)"
     )
-    sd.add_argument("--chord-um", type=_float_flag(0.01, 1000.0), default=1.0,
-                    help="STL chord tolerance in µm, 0.01 to 1000 (default 1)")  # fmt: skip
-    sd.add_argument("--wg-angle", type=_float_flag(-360.0, 360.0), default=0.0,
-                    help="WG angle of the assembly, deg, -360 to 360 (default 0)")  # fmt: skip
+    _chord_args(sd, "STL chord tolerance in mm, 1e-5 to 1 (default 0.001)")
+    sd.add_argument("--wg-angle-deg", "--wg-angle", type=_float_flag(-360.0, 360.0), default=0.0, action=_Renamed,
+                    old=("--wg-angle",), metavar="DEG",
+                    help="WG angle of the assembly, deg, -360 to 360 (default 0; --wg-angle: the old flag)")  # fmt: skip
     sd.add_argument("--dxf-polyline", action="store_true", help="CS flanks in the DXF as fine polylines, not SPLINE")
     sd.set_defaults(func=cmd_design)
     sk = sub.add_parser(
@@ -623,11 +662,11 @@ def build_parser() -> argparse.ArgumentParser:
         "meshes", nargs="*", metavar="MESH", help="FS.stl CS.stl: check exported meshes instead of the design"
     )
     _design_args(sk)
-    sk.add_argument("--angles", type=int, default=360,
-                    help="WG angles over a revolution, 8 to 100000, at most 2e6 / z_flex (default 360)")  # fmt: skip
-    sk.add_argument("--chord-um", type=_float_flag(0.01, 1000.0), default=1.0,
-                    help="chord tolerance of the meshes, µm (default 1); at most 0.003·m, so a "
-                         "module below 0.334 mm needs a finer export and --chord-um")  # fmt: skip
+    sk.add_argument("--n-psi", "--angles", type=int, default=360, action=_Renamed, old=("--angles",), metavar="N",
+                    help="WG angles over a revolution, 8 to 100000, at most 2e6 / z_flex (default 360; "
+                         "--angles: the old flag)")  # fmt: skip
+    _chord_args(sk, "chord tolerance of the meshes, mm (default 0.001); at most 0.003·m, so a module below "
+                    "0.334 mm needs a finer export and --chord-mm")  # fmt: skip
     sk.set_defaults(func=cmd_check)
     return p
 
@@ -646,6 +685,21 @@ def _error(text: str) -> None:
     sys.stderr.write("swgcad: error: " + " ".join(str(text).split()) + "\n")
 
 
+def _show_deprecation(show):
+    """``warnings.showwarning`` that prints each of swgcad's deprecation notices once as one line
+    ``swgcad: note: …`` on stderr and leaves every other warning to ``show``."""
+    seen: set[str] = set()
+
+    def showwarning(message, category, filename, lineno, file=None, line=None) -> None:
+        if not issubclass(category, SwgcadDeprecationWarning):
+            return show(message, category, filename, lineno, file, line)
+        if str(message) not in seen:
+            seen.add(str(message))
+            _note(str(message))
+
+    return showwarning
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; returns the exit status (argparse errors and ``--help`` raise SystemExit)."""
     parser = build_parser()
@@ -655,7 +709,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError:  # not the main thread: leave the handler alone
         previous = None
     try:
-        with OutputRun(args.command):
+        with warnings.catch_warnings(), OutputRun(args.command):
+            warnings.simplefilter("always", SwgcadDeprecationWarning)
+            warnings.showwarning = _show_deprecation(warnings.showwarning)
             return int(args.func(args))
     except SwgcadError as err:
         _error(str(err))
@@ -665,7 +721,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _error(f"{err.strerror or err}{where}")
         return EXIT_BAD_INPUT
     except MemoryError:
-        _error("out of memory; use a coarser design (analysis.n_profile, analysis.n_phi) or fewer --angles")
+        _error("out of memory; use a coarser design (analysis.n_profile, analysis.n_phi) or a smaller --n-psi")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         _status.done()

@@ -48,15 +48,15 @@ def test_skipping_teeth_outside_the_engagement_window_loses_nothing():
 
 
 def test_cli_check_exit_codes(tmp_path, capsys):
-    assert main(["check", "--preset", "paper-initial", "--angles", "36", "--out", str(tmp_path / "a")]) == 0
+    assert main(["check", "--preset", "paper-initial", "--n-psi", "36", "--out", str(tmp_path / "a")]) == 0
     assert "no interference" in capsys.readouterr().out
     p = tmp_path / "dca.toml"
     p.write_text('name = "dca"\n[analysis]\ncs = "dca"\n')
-    assert main(["check", "--params", str(p), "--angles", "36", "--out", str(tmp_path / "b")]) == 3
+    assert main(["check", "--params", str(p), "--n-psi", "36", "--out", str(tmp_path / "b")]) == 3
     assert "INTERFERENCE" in capsys.readouterr().out
     for f in ("check_report.md", "check_report.json", "check.png", "check_worst.png"):
         assert (tmp_path / "b" / f).stat().st_size > 300
-    assert main(["check", "--preset", "paper-initial", "--angles", "2", "--out", str(tmp_path / "c")]) == 2
+    assert main(["check", "--preset", "paper-initial", "--n-psi", "2", "--out", str(tmp_path / "c")]) == 2
     assert main(["check", "--params", str(tmp_path / "missing.toml")]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and "readable" in err

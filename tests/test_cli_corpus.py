@@ -150,14 +150,17 @@ FLAGS = {
     "optimize": [["--workers", "0"], ["--workers", "-5"], ["--seed", "-1"], ["--seed", str(2**40)],
                  ["--maxiter", "-3"], ["--maxiter", "0"], ["--popsize", "0"], ["--weights", "nan,0.3"],
                  ["--weights", "0,0"], ["--weights", "-1,2"], ["--weights", "inf,1"], ["--weights", "0.7"]],
-    "design": [["--chord-um", "inf"], ["--chord-um", "nan"], ["--chord-um", "0"], ["--chord-um", "-1"],
-               ["--chord-um", "1e6"], ["--wg-angle", "nan"], ["--wg-angle", "inf"], ["--wg-angle", "1e9"],
+    "design": [["--chord-mm", "inf"], ["--chord-mm", "nan"], ["--chord-mm", "0"], ["--chord-mm", "-1"],
+               ["--chord-mm", "1e6"], ["--chord-mm", "2"], ["--chord-um", "inf"], ["--chord-um", "0"],
+               ["--chord-mm", "0.001", "--chord-um", "1"], ["--wg-angle-deg", "nan"], ["--wg-angle-deg", "inf"],
+               ["--wg-angle-deg", "1e9"], ["--wg-angle", "nan"],
                ["--formats", ""], ["--formats", ","], ["--formats", "iges"], ["--formats", "step,iges"],
                ["--bolt-holes", "a,b,c"], ["--bolt-holes", "12,2.5"], ["--bolt-holes", "0,2.5,61.5"],
                ["--bolt-holes", "12,nan,61.5"], ["--bolt-holes", "12,-1,61.5"], ["--bolt-holes", "12,2.5,inf"],
                ["--bolt-holes", "1e400,1,1"], ["--variant", "tube"]],
-    "check": [["--angles", "2"], ["--angles", "1000000"], ["--angles", "abc"], ["--angles", "100000"],
-              ["--chord-um", "nan"], ["--chord-um", "0"], ["--chord-um", "-1"], ["--chord-um", "1e6"],
+    "check": [["--n-psi", "2"], ["--n-psi", "1000000"], ["--n-psi", "abc"], ["--n-psi", "100000"], ["--angles", "abc"],
+              ["--chord-mm", "nan"], ["--chord-mm", "0"], ["--chord-mm", "-1"], ["--chord-mm", "1e6"],
+              ["--chord-um", "nan"], ["--chord-um", "1e6"],
               ["a.stl", "b.stl", "c.stl"], ["fs.stl"]],
 }  # fmt: skip
 CASES = [(cmd, f) for cmd, fl in FLAGS.items() for f in fl]
@@ -180,7 +183,7 @@ def test_bad_command_lines(capsys, argv):
 
 
 def test_wg_angle_nan_names_the_flag_not_newton(capsys):
-    err = assert_one_line_error(capsys, run(["design", *P, "--wg-angle", "nan"]), "--wg-angle")
+    err = assert_one_line_error(capsys, run(["design", *P, "--wg-angle-deg", "nan"]), "--wg-angle-deg")
     assert "Newton" not in err
 
 

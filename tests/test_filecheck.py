@@ -284,7 +284,7 @@ def test_garbage_meshes_exit_2_never_a_false_all_clear(stls, tmp_path, capsys):
     _variant(fs, tmp_path / "nan.stl", lambda V: np.where(np.arange(len(V))[:, None] == 3, np.nan, V))
     cases["nan.stl"] = "NaN"
     for name, word in cases.items():
-        rc = main(["check", str(tmp_path / name), str(cs), "--preset", "paper-optimized", "--angles", "8",
+        rc = main(["check", str(tmp_path / name), str(cs), "--preset", "paper-optimized", "--n-psi", "8",
                    "--out", str(tmp_path / "o")])  # fmt: skip
         err = capsys.readouterr().err
         assert rc == 2, name
@@ -296,17 +296,17 @@ def test_garbage_meshes_exit_2_never_a_false_all_clear(stls, tmp_path, capsys):
         "swapped": (cs, fs, "swapped"),
     }
     for name, (a, b, word) in cs_cases.items():
-        for chord in ("1", "nan", "1e6", "0", "-1"):
-            rc = _main(["check", str(a), str(b), "--preset", "paper-optimized", "--angles", "8", "--chord-um", chord,
+        for chord in ("0.001", "nan", "1e6", "0", "-1"):
+            rc = _main(["check", str(a), str(b), "--preset", "paper-optimized", "--n-psi", "8", "--chord-mm", chord,
                         "--out", str(tmp_path / "o")])  # fmt: skip
             err = capsys.readouterr().err
             assert rc == 2, (name, chord)
-            assert "Traceback" not in err and (word if chord == "1" else "chord") in err, (name, chord, err)
-            if chord == "1":  # the flag itself may be refused by argparse (usage line + error)
+            assert "Traceback" not in err and (word if chord == "0.001" else "chord") in err, (name, chord, err)
+            if chord == "0.001":  # the flag itself may be refused by argparse (usage line + error)
                 assert err.count("\n") == 1, (name, err)
     # a design with other tooth counts than the meshes
     p = tmp_path / "z.toml"
     p.write_text('name = "z"\n[gear]\nz_flex = 158\nz_circ = 160\n')
-    assert main(["check", str(fs), str(cs), "--params", str(p), "--angles", "8", "--out", str(tmp_path / "o")]) == 2
+    assert main(["check", str(fs), str(cs), "--params", str(p), "--n-psi", "8", "--out", str(tmp_path / "o")]) == 2
     assert "tooth counts" in capsys.readouterr().err
     assert main(["check", str(fs), "--preset", "paper-optimized"]) == 2

@@ -144,8 +144,8 @@ def test_phi_profile_product_names_both_fields():
 
 def test_pose_budget():
     check_pose_budget(360, 160)
-    with pytest.raises(ParameterError, match="--angles .*gear.z_flex"):
-        check_pose_budget(MAX_CHECK_POSES // 160 + 1, 160, "--angles")
+    with pytest.raises(ParameterError, match="--n-psi .*gear.z_flex"):
+        check_pose_budget(MAX_CHECK_POSES // 160 + 1, 160, "--n-psi")
 
 
 # --------------------------------------------------------------------------- FlexTooth

@@ -129,7 +129,7 @@ def test_cli_check_of_the_envelope_is_clear_at_large_modules(tmp_path, capsys):
     for m in (20.0, 100.0):
         d = preset("paper-optimized").with_(**{"gear.module_mm": m, "name": f"m{int(m)}"})
         save_design(d, tmp_path / f"m{int(m)}.toml")
-        code = main(["check", "--params", str(tmp_path / f"m{int(m)}.toml"), "--angles", "36",
+        code = main(["check", "--params", str(tmp_path / f"m{int(m)}.toml"), "--n-psi", "36",
                      "--out", str(tmp_path / f"o{int(m)}")])  # fmt: skip
         assert code == 0, capsys.readouterr()
 

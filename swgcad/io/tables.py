@@ -11,13 +11,16 @@ import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .._io import write_text_atomic
 
-__all__ = ["write_csv", "write_json", "to_jsonable"]
+if TYPE_CHECKING:  # pragma: no cover
+    from ..meshing.conjugate import CircularSpline
+
+__all__ = ["write_csv", "write_cs_flank_csv", "CS_FLANK_COLUMNS", "write_json", "to_jsonable"]
 
 
 def write_csv(path: str | Path, header: Sequence[str], columns: Sequence[Any], comments: Sequence[str] = ()) -> Path:
@@ -35,6 +38,37 @@ def write_csv(path: str | Path, header: Sequence[str], columns: Sequence[Any], c
     for row in zip(*cols):
         w.writerow([_fmt(v) for v in row])
     return write_text_atomic(path, buf.getvalue())
+
+
+CS_FLANK_COLUMNS = ("x_mm", "y_mm", "nx", "ny", "branch", "s_mm", "phi1_deg")
+"""Columns of ``cs_flank.csv``, whichever command writes it (:func:`write_cs_flank_csv`)."""
+
+
+def write_cs_flank_csv(path: str | Path, cs: CircularSpline, extra_comments: Sequence[str] = ()) -> Path:
+    """``cs_flank.csv``: the right flank of the circular spline as it is built (``cs.flank``), in S2,
+    ordered by radius from the tip circle, with the columns :data:`CS_FLANK_COLUMNS`.
+
+    x_mm, y_mm : the flank point, mm; nx, ny : its unit normal (from FS material into the CS);
+    branch : the conjugate branch of the point, 0 for a point of an A/B/C/D corner trajectory (or
+    the point that closes the flank on the tip circle); s_mm, phi1_deg : the flank parameter s of
+    the FS point (mm) and its conjugate angle φ1* (deg) for a conjugate point, ``nan`` for the others.
+    The comment lines give ``cs.settings`` and then ``extra_comments``.
+    """
+    flank = np.asarray(cs.flank, dtype=float)
+    s_mm = np.full(len(flank), math.nan)
+    phi1_deg = np.full(len(flank), math.nan)
+    v = np.asarray(cs.valid, dtype=bool)
+    # the conjugate points of the flank are copies of valid points of the solve: match them exactly
+    where = {(float(x), float(y)): i for i, (x, y) in zip(np.nonzero(v)[0], np.asarray(cs.points)[v])}
+    for k, (x, y) in enumerate(flank):
+        i = where.get((float(x), float(y)))
+        if i is not None:
+            s_mm[k], phi1_deg[k] = cs.s[i], math.degrees(cs.phi1[i])
+    comments = ["swgcad circular_spline right flank in S2, ordered by radius; branch 0 = a corner-trajectory point "
+                "(s_mm, phi1_deg nan)", *(f"{k}={val}" for k, val in cs.settings.items()), *extra_comments]  # fmt: skip
+    columns = [flank[:, 0], flank[:, 1], cs.flank_normals[:, 0], cs.flank_normals[:, 1], cs.flank_branch, s_mm,
+               phi1_deg]  # fmt: skip
+    return write_csv(path, CS_FLANK_COLUMNS, columns, comments)
 
 
 def _fmt(v: Any) -> str:
