@@ -17,7 +17,7 @@ def conjugate_zone_rows(results: dict[str, Any]) -> list[dict[str, Any]]:
     """One row per (mapping, branch): s and φ1 ranges of the points on the CS, and g2."""
     rows = []
     for mapping, cs in results.items():
-        g2 = second_conjugate_gap(cs)
+        gap2_mm = second_conjugate_gap(cs)
         for z in cs.zones:
             rows.append({
                 "mapping": mapping,
@@ -28,14 +28,14 @@ def conjugate_zone_rows(results: dict[str, Any]) -> list[dict[str, Any]]:
                 "phi1_max_deg": z.phi1_max_deg,
                 "points_on_cs": z.n_points,
                 "points_off_cs": z.n_rejected,
-                "g2_um": g2 * 1e3 if z.branch == 2 else math.nan,
+                "g2_um": gap2_mm * 1e3 if z.branch == 2 else math.nan,
             })  # fmt: skip
     return rows
 
 
 # --------------------------------------------------------------------------- analysis report
 _ROWS = [
-    ("cs_definition", "CS measured against", "{}"),
+    ("cs_definition", "circular_spline measured against", "{}"),
     ("j_min_um", "backlash j_min over every WG angle (µm)", "{:.4f}"),
     ("peak_um", "backlash peak (µm)", "{:.4f}"),
     ("j_min_right_um", "j_min right flank (µm)", "{:.4f}"),
@@ -45,16 +45,16 @@ _ROWS = [
     ("lost_motion_min_arcsec", "lost motion at the output, min (arcsec)", "{:.3f}"),
     ("lost_motion_max_arcsec", "lost motion at the output, max (arcsec)", "{:.3f}"),
     ("effective_height_mm", "effective meshing height h_e (mm)", "{:.4f}"),
-    ("flanks_in_contact_min", "flanks within 3e-4·m of the CS, min", "{}"),
-    ("flanks_in_contact_max", "flanks within 3e-4·m of the CS, max", "{}"),
-    ("teeth_overlapping_min", "teeth reaching above the CS tip circle, min", "{}"),
-    ("teeth_overlapping_max", "teeth reaching above the CS tip circle, max", "{}"),
+    ("flanks_in_contact_min", "flanks within 3e-4·m of the circular_spline, min", "{}"),
+    ("flanks_in_contact_max", "flanks within 3e-4·m of the circular_spline, max", "{}"),
+    ("teeth_overlapping_min", "teeth reaching above the circular_spline tip circle, min", "{}"),
+    ("teeth_overlapping_max", "teeth reaching above the circular_spline tip circle, max", "{}"),
     ("contact_zone_deg", "contact zone of a right flank, φ1 (deg)", "{}"),
     ("engagement_window_deg", "radial-overlap window, φ1 (deg)", "{}"),
-    ("fs_top_land_mm", "FS top land (mm)", "{:.4f}"),
-    ("cs_top_land_mm", "CS top land (mm)", "{:.4f}"),
-    ("cs_thickness_pitch_mm", "CS tooth thickness on r2 (mm)", "{:.4f}"),
-    ("radial_clearance_mm", "radial clearance at the CS root (mm)", "{:.4f}"),
+    ("fs_top_land_mm", "flexspline top land (mm)", "{:.4f}"),
+    ("cs_top_land_mm", "circular_spline top land (mm)", "{:.4f}"),
+    ("cs_thickness_pitch_mm", "circular_spline tooth thickness on r2 (mm)", "{:.4f}"),
+    ("radial_clearance_mm", "radial clearance at the circular_spline root (mm)", "{:.4f}"),
     ("trajectory_clear", "trajectory free of intersection", "{}"),
     ("trajectory_max_overlap_um", "trajectory max overlap (µm)", "{:.4f}"),
     ("clear_tol_um", "interference tolerance ε = 6e-5·m (µm)", "{:.4f}"),
@@ -83,7 +83,7 @@ def summary_rows(analyses: dict[str, Any]) -> list[list[str]]:
     def where(v):
         return (
             f"{v.get('min_clearance_um', v.get('clearance_um')):.4f} µm at φ1 = {v.get('at_phi1_deg', v.get('phi1_deg')):.3f}°, "
-            f"{v['kind']}, FS {v['fs_feature']}"
+            f"{v['kind']}, flexspline {v['fs_feature']}"
         )
 
     def cell(key, fmt, s):
@@ -150,7 +150,7 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
         pt = analyses[name].backlash.per_tooth(kin, 0.0)
         md += [
             "",
-            "Per-tooth clearance at ψ = 0 (teeth reaching above the CS tip circle; tooth 0 on the major axis):",
+            "Per-tooth clearance at ψ = 0 (teeth reaching above the circular_spline tip circle; tooth 0 on the major axis):",
             "",
         ]
         md += ["| tooth | φ (deg) | φ1 (deg) | j right (µm) | j left (µm) |", "|---|---|---|---|---|"]
