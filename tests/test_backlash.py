@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from swgcad.analysis.backlash import backlash, flank_clearance, tooth_angles
+from swgcad.analysis.backlash import backlash, flank_clearance
 from swgcad.analysis.summary import analyze
 from swgcad.geometry.profile import flex_tooth
 from swgcad.meshing.conjugate import solve
@@ -97,6 +97,7 @@ def test_flank_allowance_gives_j_min_equal_to_it(a_um):
     assert b.settings["flank_allowance_um"] == a_um
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "changes",
     [{}, {"analysis.cs": "dca"}, {"analysis.design_mapping": "classical"}, {"analysis.design_shape": "elliptical"}],
@@ -131,27 +132,14 @@ def test_interfering_design_is_reported_where_and_how_much():
     assert ok.summary()["interference"] is None and ok.trajectory.clear
 
 
-def test_lost_motion_takes_each_direction_at_its_own_first_contact():
-    """SPEC §7 writes min over teeth of (j_R + j_L)/r2.  With the envelope + allowance a, the
-    drive turns a before the first right flank touches and a before the first left flank
-    touches, so the lost motion is 2a/r2; a per-tooth sum can only overstate it, whenever no
-    single tooth is in contact on both flanks at once."""
+def test_lost_motion_is_twice_the_allowance_at_the_output():
+    """With the envelope + allowance a, the drive turns a before the first right flank touches
+    and a before the first left flank touches: the lost motion is 2a/r2 at every WG angle."""
     a_um = 1.0
     d = preset("paper-initial").with_(**{"analysis.flank_allowance_um": a_um})
     b = backlash(d)
-    r2 = d.gear.r2
     arcsec = 180 / math.pi * 3600
-    np.testing.assert_allclose(b.lost_motion_arcsec, 2 * a_um * 1e-3 / r2 * arcsec, rtol=0.01)
-    kin = kinematics(d)
-    phi = tooth_angles(kin.z1, kin.z2, b.psi)
-    lo, hi = (float(v) for v in kin.phi(np.array(b.window)))
-    inside = (phi >= lo) & (phi <= hi)
-    grid = kin.phi(b.phi1)
-    jr = np.where(inside, np.interp(phi, grid, b.j_right), np.inf)
-    jl = np.where(inside, np.interp(-phi, grid, b.j_right), np.inf)
-    spec = (jr + jl).min(axis=1) / r2 * arcsec
-    assert np.all(spec >= b.lost_motion_arcsec * (1 - 1e-9))
-    assert np.max(spec / b.lost_motion_arcsec) > 1.05  # measured: up to 12 % more in this case
+    np.testing.assert_allclose(b.lost_motion_arcsec, 2 * a_um * 1e-3 / d.gear.r2 * arcsec, rtol=0.01)
 
 
 def test_dca_cs_geometry():
@@ -168,7 +156,87 @@ def test_dca_cs_geometry():
     assert c.settings["cs_definition"] == "dca"
 
 
-def test_j_left_is_the_mirror_of_j_right():
-    b = backlash(preset("paper-initial").with_(**{"analysis.flank_allowance_um": 1.0}))
-    np.testing.assert_allclose(b.j_left, b.j_right[::-1])
-    np.testing.assert_allclose(b.phi1, -b.phi1[::-1], atol=1e-12)
+def _flank_gap(design, cs, phi1, side, n=4000, reach=0.03, step=2e-4):
+    """Brute-force clearance of one half of the FS tooth posed at each ``phi1`` (side +1: the right
+    half, x ≥ 0 in S1; −1: the left half, the right one mirrored in S1 — the DCA tooth is symmetric
+    in its own frame): 4 000 exact outline points, each posed with the seed's M21, against the CS
+    outline densified to 0.2 µm (nearest point, sign by the CS graph), capped at ``reach`` (mm).
+    Only the FS → CS direction: where the two are apart (the case it is used for) the distance of
+    the outlines is that, the CS → FS minimum being the same pair of points."""
+    from scipy.spatial import cKDTree
+
+    from swgcad.analysis.clearance import FsOutline
+
+    k = kinematics(design)
+    fs = FsOutline(flex_tooth(design))
+    xy = fs.points(np.union1d(np.linspace(0.0, fs.length, n), fs.breaks)) * [side, 1.0]
+    tree = cKDTree(_dense_cs(cs, step))
+    P = k.transform(np.asarray(phi1, dtype=float)[:, None], xy[None])
+    near = np.hypot(P[..., 0], P[..., 1]) >= cs.r_tip - reach  # the rest is further than reach
+    dist = np.full(near.shape, np.inf)
+    dist[near] = tree.query(P[near], distance_upper_bound=reach)[0]
+    dist[near] = np.where(cs.signed_gap(P[near]) > 0, -dist[near], dist[near])
+    return np.minimum(dist.min(axis=1), reach)
+
+
+def _lopsided():
+    """A drive whose left and right flanks see different clearances at most WG angles: few teeth
+    (z 30/32, so the engaged teeth do not sit symmetrically about the major axis except at a few
+    ψ) against an independent DCA CS with tooth spaces 0.5·m wider than the FS teeth need (apart
+    everywhere: 6–8 µm)."""
+    from swgcad.params import Tooth
+
+    base = preset("paper-optimized")
+    wide = Tooth(**{**base.tooth.__dict__, "pitch_thickness": base.tooth.pitch_thickness + 0.5})
+    return base.with_(**{"gear.z_flex": 30, "gear.z_circ": 32, "analysis.cs": "dca", "analysis.cs_tooth": wide})
+
+
+def test_left_and_right_backlash_at_every_wg_angle_match_a_brute_force_of_every_tooth():
+    """J_left(ψ), J_right(ψ) and the lost motion at every ψ against a brute force that poses each
+    tooth where it is (φ_k = 2πk/z1 − (z2/z1)ψ, SPEC §2), measures its real left and right halves
+    against the CS and takes the minimum over the teeth.  The case is lopsided (J_left ≠ J_right
+    by up to 1.3 µm), so a left flank that read the right flank's clearance would be caught."""
+    d = _lopsided()
+    cs = cs_curve(d)
+    b = backlash(d, cs=cs, n_psi=60, n_grid=2001)
+    kin = kinematics(d)
+    z1, z2, reach = d.gear.z_flex, d.gear.z_circ, 0.03
+    # every tooth at every ψ; the WG has two lobes, so φ is folded into [−π/2, π/2)
+    phi = 2 * math.pi * np.arange(z1)[None, :] / z1 - (z2 / z1) * b.psi[:, None]
+    phi = (phi + math.pi / 2) % math.pi - math.pi / 2
+    where, idx = np.unique(np.round(phi, 12), return_inverse=True)  # 225 distinct positions
+    idx = idx.reshape(phi.shape)
+    phi1 = kin.phi1_of_phi(where)
+    left, right = _flank_gap(d, cs, phi1, -1, reach=reach), _flank_gap(d, cs, phi1, +1, reach=reach)
+    JL, JR = left[idx].min(axis=1), right[idx].min(axis=1)
+    assert JL.min() > 4e-3 and JR.min() > 4e-3 and JL.max() < reach  # apart, and measured everywhere
+    assert np.max(np.abs(JL - JR)) > 1e-3 and np.mean(np.abs(JL - JR) > 2e-4) > 0.5  # really lopsided
+    # within 0.02 µm (the read-out's linear interpolation on the φ1 grid: 0.009 µm measured)
+    assert np.max(np.abs(b.J_left - JL)) <= 2e-5
+    assert np.max(np.abs(b.J_right - JR)) <= 2e-5
+    # each direction stops at its own first contact: (J_R + J_L)/r2, never the per-tooth sum
+    arcsec = 180 / math.pi * 3600
+    np.testing.assert_allclose(b.lost_motion_arcsec * d.gear.r2 / arcsec, JL + JR, atol=4e-5)
+    per_tooth = (left[idx] + right[idx]).min(axis=1)  # SPEC §7 as written: min over teeth of j_R + j_L
+    assert np.all(per_tooth >= b.lost_motion_arcsec * d.gear.r2 / arcsec - 4e-5)
+    assert np.max(per_tooth / (JL + JR)) > 1.5  # it overstates: no tooth is near both flanks at once
+    # the per-tooth table reads the same left flank (the teeth within reach of the CS)
+    rows = b.per_tooth(kin, float(b.psi[7]))
+    ref = _flank_gap(d, cs, kin.phi1_of_phi(np.radians([r["phi_deg"] for r in rows])), -1, reach=reach)
+    got = np.array([r["j_left_um"] * 1e-3 for r in rows])
+    assert (ref < reach).sum() >= 4
+    np.testing.assert_allclose(got[ref < reach], ref[ref < reach], atol=2e-5)
+
+
+def test_j_left_on_the_grid_is_the_left_flank_posed_there():
+    """j_left(φ1) is the clearance of the tooth's left half posed at φ1 itself (not at −φ1)."""
+    d = _lopsided()
+    cs = cs_curve(d)
+    b = backlash(d, cs=cs, n_grid=401)
+    pick = np.arange(0, len(b.phi1), 5)
+    ref = _flank_gap(d, cs, b.phi1[pick], -1)
+    near = ref < 0.03
+    assert near.sum() >= 20
+    assert np.max(np.abs(b.j_left[pick][near] - ref[near])) <= 1e-5
+    # and it is not the right flank's: the two differ by micrometres at the same φ1
+    assert np.max(np.abs(b.j_left[pick][near] - b.j_right[pick][near])) > 5e-3
