@@ -10,7 +10,7 @@ Before any boolean the meshes are checked against the design, and every mismatch
   lens, about half its depth: 0.43–0.56 measured on the paper design at 1–10 % extra deflection),
   so ``chord_mm`` hides interference up to about 2.3·``chord_mm`` deep; the upper bound keeps that
   below 0.007·m (2.4 µm at m = 0.35).  The default 1 µm is allowed for m ≥ 0.334 mm; a finer
-  module needs a finer export (``swgcad design --chord-um``) and the same ``chord_mm`` here.  The
+  module needs a finer export (``swgcad design --chord-mm``) and the same ``chord_mm`` here.  The
   lower bound is 16 float32 units of an STL coordinate; a value below the mesh's own slivers
   (0.09 µm for a 1 µm export) reports them as interference;
 - every vertex finite; both meshes closed;
@@ -44,7 +44,7 @@ __all__ = ["check_files", "chord_bounds_mm", "N_PSI_MIN", "N_PSI_MAX", "CHORD_MA
            "REGISTRATION_TOL_PITCH"]  # fmt: skip
 
 N_PSI_MIN, N_PSI_MAX = 8, 100_000
-"""WG angles over a revolution (the CLI's ``--angles`` range)."""
+"""WG angles over a revolution (the CLI's ``--n-psi`` range)."""
 CHORD_MAX_MODULES = 0.003
 """``chord_mm`` ≤ 0.003·m: thinner overlaps are not counted, so a larger value could hide interference
 deeper than 0.007·m (a 3 % deeper FS on the paper design overlaps 6.3 µm deep, 2.7 µm thick)."""
