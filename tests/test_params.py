@@ -83,15 +83,68 @@ def test_geometrically_impossible_profile_is_rejected(changes, field):
     assert err.value.field == field, str(err.value)
 
 
-def test_presets_are_the_seed_table():
-    opt = preset("paper-optimized")
-    assert (opt.tooth.addendum, opt.wave_generator.deflection_coeff) == (0.619, 0.9987)
-    assert (opt.tooth.rho_convex, opt.tooth.rho_concave, opt.tooth.line_height) == (1.4562, 1.786, 0.1404)
-    assert opt.tooth.profile_angle_deg == 10.999
-    ini = preset("paper-initial")
-    assert ini.gear == Gear(module_mm=0.35, z_flex=160, z_circ=162, face_width_mm=10.0, rim_coeff=2.0)
+# The seed's §2.2 table as printed (symbol, initial, optimized) and what each symbol is in a Design.
+SEED_TABLE = """
+h_a* 0.6500 0.6190
+w* 1.0000 0.9987
+rho_a* 1.4000 1.4562
+rho_f* 1.8000 1.7860
+h_t* 0.1400 0.1404
+delta 11.000 10.999
+"""
+SEED_SYMBOLS = {"h_a*": "tooth.addendum", "w*": "wave_generator.deflection_coeff", "rho_a*": "tooth.rho_convex",
+                "rho_f*": "tooth.rho_concave", "h_t*": "tooth.line_height", "delta": "tooth.profile_angle_deg"}  # fmt: skip
+
+
+def _get(design, dotted):
+    sec, name = dotted.split(".")
+    return getattr(getattr(design, sec), name)
+
+
+def _fields(design):
+    """Every input of a design as {"section.field": value} (the name aside)."""
+    return {f"{sec}.{k}": v for sec in ("gear", "tooth", "wave_generator", "analysis")
+            for k, v in vars(getattr(design, sec)).items()}  # fmt: skip
+
+
+def test_presets_carry_the_seed_table_to_its_printed_digits():
+    for line in SEED_TABLE.strip().splitlines():
+        sym, *cols = line.split()
+        for name, text in zip(("paper-initial", "paper-optimized"), cols):
+            half_digit = 0.5 * 10.0 ** -len(text.split(".")[1])
+            assert abs(_get(preset(name), SEED_SYMBOLS[sym]) - float(text)) <= half_digit, (name, sym)
     with pytest.raises(ParameterError, match="one of"):
         preset("paper")
+
+
+def test_optimization_changed_only_the_seed_design_variables():
+    """The optimized design is the initial one with the six §2.1 variables moved (all six moved);
+    gear, WG shape, analysis settings and the other tooth inputs are the same (seed §2.2: one gear,
+    m = 0.35 mm, z1 160, z2 162)."""
+    ini, opt = _fields(preset("paper-initial")), _fields(preset("paper-optimized"))
+    changed = {k for k in ini if ini[k] != opt[k]}
+    assert changed == set(SEED_SYMBOLS.values())
+    assert (ini["gear.module_mm"], ini["gear.z_flex"], ini["gear.z_circ"]) == (0.35, 160, 162)
+
+
+def test_the_initial_design_is_the_spec_default():
+    """SPEC §1: the defaults are the paper case, whose initial design is the seed's."""
+    assert _fields(preset("paper-initial")) == _fields(Design(name="defaults"))
+
+
+def test_presets_reproduce_the_seeds_effective_height_and_spec_radii():
+    """Closed forms from the presets' inputs alone: h_e = 2·h_a*·m + w*·m − m(z2 − z1)/2 (SPEC §6,
+    h_a2 = h_a) is the seed's 0.455 / 0.433 mm, its ~5 % decrease; y_p = (h_a* + c*)·m + t*·m/2 and
+    r_m = m·z1/2 − y_p are SPEC §3's 0.6650 / 0.6542 and 27.3350 / 27.3458 mm."""
+    h_e, want = {}, {"paper-initial": (0.455, 0.6650, 27.3350), "paper-optimized": (0.433, 0.6542, 27.3458)}
+    for name, (he_seed, yp_spec, rm_spec) in want.items():
+        d = preset(name)
+        m, t, g = d.gear.module_mm, d.tooth, d.gear
+        h_e[name] = 2 * t.addendum * m + d.wave_generator.deflection_coeff * m - m * (g.z_circ - g.z_flex) / 2
+        y_p = (t.addendum + t.clearance) * m + g.rim_coeff * m / 2
+        assert round(h_e[name], 3) == he_seed, name
+        assert abs(y_p - yp_spec) <= 5e-5 and abs(m * g.z_flex / 2 - y_p - rm_spec) <= 5e-5, name
+    assert 0.04 < 1 - h_e["paper-optimized"] / h_e["paper-initial"] < 0.06  # "minor decrease (~5%)"
 
 
 @pytest.mark.parametrize("suffix", [".toml", ".json"])
