@@ -32,7 +32,7 @@ import os
 import signal
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ._io import OutputRun, current_run
@@ -72,7 +72,7 @@ def _show(text: str) -> str:
     return text if text.isprintable() and 0 < len(text) <= 60 else short_repr(text)
 
 
-def _int_flag(lo: int, hi: int) -> object:
+def _int_flag(lo: int, hi: int) -> Callable[[str], int]:
     """argparse ``type=``: a whole number in [lo, hi] (argparse names the flag)."""
 
     def parse(text: str) -> int:
@@ -88,7 +88,7 @@ def _int_flag(lo: int, hi: int) -> object:
     return parse
 
 
-def _float_flag(lo: float, hi: float, *, lo_open: bool = False) -> object:
+def _float_flag(lo: float, hi: float, *, lo_open: bool = False) -> Callable[[str], float]:
     """argparse ``type=``: a finite number in [lo, hi] (or (lo, hi])."""
 
     def parse(text: str) -> float:
@@ -388,7 +388,7 @@ def _weights(text: str) -> tuple[float, float]:
         raise argparse.ArgumentTypeError(
             f"{_show(text)} is not allowed: two numbers in [0, 1e6], not both 0, like 0.7,0.3"
         )
-    return w  # type: ignore[return-value]
+    return w
 
 
 def cmd_optimize(args: argparse.Namespace) -> int:
@@ -451,8 +451,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         save_figure(
             plot_pareto(front, pts, {"metric": obj.resolved_metric, "seed": args.seed}), out / "pareto", ("png", "svg")
         )
-        write_csv(out / "pareto.csv", ["J_um", "h_e_mm", *front["names"]],
-                  [front["J_um"], front["h_e_mm"], *np.asarray(front["x"]).T])  # fmt: skip
+        write_csv(out / "pareto.csv", ["J_um", "h_e_mm", *front.names],
+                  [front.J_um, front.h_e_mm, *np.asarray(front.x).T])  # fmt: skip
         md += ["![Pareto front](pareto.png)", ""]
         data["pareto"] = front
     write_json(out / "optimize.json", data)
@@ -566,18 +566,20 @@ def cmd_check(args: argparse.Namespace) -> int:
         save_figure(plot_check(res, st), out / "check", ("png", "svg"))
         q, patch, k, psi_deg, overlap = worst_tooth_pose(design, res, cs)
         save_figure(plot_worst(q, patch, k, psi_deg, st, overlap), out / "check_worst", ("png", "svg"))
-        from .check.design import overlap_depth
+        from dataclasses import replace
 
-        res.settings["worst_tooth_boolean_depth_um"] = (
-            overlap_depth(q, patch, tol_mm=res.settings["clear_tol_mm"] / 20) * 1e3
-        )
+        from .check.design import overlap_depth
+        from .tolerances import tolerances
+
+        depth_um = overlap_depth(q, patch, tol_mm=tolerances(design).depth_mm) * 1e3
+        res = replace(res, settings={**res.settings, "worst_tooth_boolean_depth_um": depth_um})
     w = res.worst()
     verdict = "INTERFERENCE" if res.interferes else "no interference"
     bad_angles = [float(np.degrees(p)) for p, t in zip(res.psi, res.teeth) if t] if res.interferes else []
     md = [f"# swgcad interference check: {design.name}", "", f"**Verdict: {verdict}**", "",
           f"- WG angles checked (n_psi): {args.n_psi} over a revolution; tooth positions intersected: {res.n_checked}",
-          f"- worst angle: ψ = {w['psi_deg']:.3f}°, overlap {w['overlap_area_mm2'] * 1e6:.3f} µm² "
-          f"({w['overlap_volume_mm3']:.3e} mm³), teeth {w['teeth']}",
+          f"- worst angle: ψ = {w.psi_deg:.3f}°, overlap {w.overlap_area_mm2 * 1e6:.3f} µm² "
+          f"({w.overlap_volume_mm3:.3e} mm³), teeth {list(w.teeth)}",
           f"- minimum clearance over the revolution: {float(res.min_clearance_mm.min()) * 1e3:.4f} µm"
           + ("" if args.meshes else f" (signed clearance of swgcad.clearance; interference below "
                                      f"−{res.settings['clear_tol_mm'] * 1e3:.4g} µm = −6e-5·m)"),
@@ -593,8 +595,8 @@ def cmd_check(args: argparse.Namespace) -> int:
                                            "psi_deg": np.degrees(res.psi), "overlap_area_mm2": res.overlap_area_mm2,
                                            "min_clearance_um": res.min_clearance_mm * 1e3, "teeth": res.teeth})  # fmt: skip
     print(f"interference check of {design.name}: {verdict} -> {out / 'check_report.md'}")
-    print(f"  worst: psi {w['psi_deg']:.3f} deg, overlap {w['overlap_area_mm2'] * 1e6:.3f} um2, teeth {w['teeth'][:12]}"
-          f"{' ...' if len(w['teeth']) > 12 else ''}; min clearance {float(res.min_clearance_mm.min()) * 1e3:.4f} um")  # fmt: skip
+    print(f"  worst: psi {w.psi_deg:.3f} deg, overlap {w.overlap_area_mm2 * 1e6:.3f} um2, teeth {list(w.teeth[:12])}"
+          f"{' ...' if len(w.teeth) > 12 else ''}; min clearance {float(res.min_clearance_mm.min()) * 1e3:.4f} um")  # fmt: skip
     return EXIT_INTERFERENCE if res.interferes else EXIT_OK
 
 

@@ -15,7 +15,7 @@ import sys
 import warnings
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 from ._dca import DcaGeometry, dca_geometry, dca_violations
 from .errors import ParameterError
@@ -55,6 +55,12 @@ __all__ = [
 MAPPINGS = ("distributed", "seed", "arc-length", "classical")
 WG_SHAPES = ("cosine", "elliptical")
 CS_KINDS = ("envelope", "dca")
+MappingName = Literal["distributed", "seed", "arc-length", "classical"]
+"""A φ↔φ1 mapping name (SPEC.md §4), one of :data:`MAPPINGS`."""
+WgShape = Literal["cosine", "elliptical"]
+"""A wave-generator shape, one of :data:`WG_SHAPES`."""
+CsKind = Literal["envelope", "dca"]
+"""A circular-spline definition (SPEC.md §7), one of :data:`CS_KINDS`."""
 
 # --------------------------------------------------------------------------- resource bounds
 # Every array whose size is a product of settings is bounded before it is allocated, so a design

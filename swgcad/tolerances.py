@@ -10,6 +10,7 @@ the paper's m = 0.35 are given beside each, so they can be read against SPEC.md 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 __all__ = [
     "CLEAR_TOL_M",
@@ -18,6 +19,11 @@ __all__ = [
     "CS_STEP_M",
     "BOUNDARY_TOL_M",
     "AREA_TOL_M2",
+    "REFINE_TOL_M",
+    "DEPTH_TOL_M",
+    "PAPER_MODULE_MM",
+    "REL_ROUNDING",
+    "REL_ON_CURVE",
     "Tolerances",
     "tolerances",
 ]
@@ -41,6 +47,22 @@ BOUNDARY_TOL_M = 3e-6
 """A conjugate point further than this inside the swept region is not on the CS (1.05 nm)."""
 AREA_TOL_M2 = 8e-7
 """Boolean overlap of one tooth below this (× m²) is polygon discretisation (0.1 µm² at 0.35)."""
+REFINE_TOL_M = 1e-3 * CLEAR_TOL_M
+"""The parabolic refinement of a clearance minimum stops once no minimum moves by this: 1e-3·ε
+(0.02 nm at m = 0.35), far below ε, so the refined minimum decides the verdict, not the stop."""
+DEPTH_TOL_M = CLEAR_TOL_M / 20
+"""The boolean overlap depth of the check report bisects to ε/20 (1 nm at m = 0.35)."""
+
+PAPER_MODULE_MM = 0.35
+"""The module of the paper's designs: the millimetre constants kept for old callers
+(``CLEAR_TOL_MM`` …) are the coefficients above at this module."""
+
+REL_ROUNDING = 1e-12
+"""Relative slack of a length that should equal another up to floating-point rounding (a radius
+against the end of a table, a height against a corner's): a coefficient of that length."""
+REL_ON_CURVE = 1e-9
+"""An arc length within this fraction of the whole length of a breakpoint or an end counts as on it
+(accepts the rounding of arc lengths computed by callers; 0.004 nm on a 4 mm flank)."""
 
 
 @dataclass(frozen=True)
@@ -73,6 +95,14 @@ class Tolerances:
     def area_mm2(self) -> float:
         return AREA_TOL_M2 * self.module_mm**2
 
+    @property
+    def refine_mm(self) -> float:
+        return REFINE_TOL_M * self.module_mm
+
+    @property
+    def depth_mm(self) -> float:
+        return DEPTH_TOL_M * self.module_mm
+
     def as_dict(self) -> dict[str, float]:
         """The values in µm (µm² for the area), for the settings of a result."""
         return {
@@ -84,6 +114,6 @@ class Tolerances:
         }
 
 
-def tolerances(design) -> Tolerances:
+def tolerances(design: Any) -> Tolerances:
     """The tolerances of ``design`` (anything with ``gear.module_mm``)."""
     return Tolerances(float(design.gear.module_mm))

@@ -102,3 +102,51 @@ def test_bad_mapping_or_shape():
         kinematics(preset("paper-initial"), mapping="linear")
     with pytest.raises(ParameterError, match="shape"):
         kinematics(preset("paper-initial"), shape="square")
+
+
+@pytest.mark.parametrize("bad", ["arc_length", "Distributed", "", 3])
+def test_unknown_mapping_is_a_parameter_error_naming_it_and_the_allowed(bad):
+    d = preset("paper-initial")
+    with pytest.raises(ParameterError) as err:
+        kinematics(d, mapping=bad)
+    msg = str(err.value)
+    assert repr(bad) in msg or str(bad) in msg
+    assert all(m in msg for m in MAPPINGS)
+    # built directly, a Kinematics with a misspelt mapping is refused too (it once meant arc-length)
+    k = kinematics(d)
+    with pytest.raises(ParameterError, match="arc-length"):
+        type(k)(k.curve, bad, k.r_m, k.u0, k.z1, k.z2)
+
+
+def test_unknown_wg_shape_and_cs_definition_are_parameter_errors():
+    from swgcad.meshing.cs import cs_curve
+
+    d = preset("paper-initial")
+    with pytest.raises(ParameterError, match="elliptical"):
+        kinematics(d, shape="ellipse")
+    with pytest.raises(ParameterError, match="cosine"):
+        NeutralCurve((1.0, 0.1), "sine")
+    # a design validated on construction cannot carry a bad CS kind; one that slips past is refused
+    with pytest.raises(ParameterError, match="envelope"):
+        cs_curve(_with_cs(d, "dcA"))
+
+
+def _with_cs(d, kind):
+    """A copy of ``d`` whose analysis.cs is ``kind``, bypassing validation (as an old pickle could)."""
+    import copy
+
+    a = copy.copy(d.analysis)
+    object.__setattr__(a, "cs", kind)
+    out = copy.copy(d)
+    object.__setattr__(out, "analysis", a)
+    return out
+
+
+def test_literal_aliases_match_the_tuples():
+    from typing import get_args
+
+    from swgcad.params import CS_KINDS, WG_SHAPES, CsKind, MappingName, WgShape
+
+    assert get_args(MappingName) == MAPPINGS
+    assert get_args(WgShape) == WG_SHAPES
+    assert get_args(CsKind) == CS_KINDS

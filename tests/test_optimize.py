@@ -54,7 +54,8 @@ def test_same_seed_same_result(objective):
 def test_optimum_beats_the_initial_design_and_1000_random_candidates(objective):
     res = optimize(objective, seed=0)
     e0 = objective.evaluate(objective.space.x0())
-    _, best_random, n_feasible = random_search(objective, 1000, seed=11)
+    rs = random_search(objective, 1000, seed=11)
+    best_random, n_feasible = rs.evaluation, rs.n_feasible
     assert n_feasible > 100
     assert res.evaluation.feasible
     assert res.evaluation.F <= e0.F

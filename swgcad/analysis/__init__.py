@@ -1,4 +1,5 @@
-"""Analysis of a meshing drive: the one signed clearance (``clearance``), backlash over every
+"""Analysis of a meshing drive: the one signed clearance (``clearance``, measured between the two
+outlines of ``outlines``), backlash over every
 tooth and WG angle (``backlash``), and the design summary (h_e, conjugate zones, trajectories,
 the second-conjugate gap; ``summary``).  Returns frozen results; writes nothing.
 

@@ -12,6 +12,7 @@ engagement window, then every tooth at every WG angle reads it by interpolation.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,6 +20,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ..geometry._frozen import freeze
+from ..geometry.frames import fold_lobes
 from ..geometry.profile import FlexTooth, flex_tooth
 from ..meshing.cs import CsCurve, cs_curve
 from ..meshing.kinematics import Kinematics, kinematics
@@ -86,8 +89,11 @@ class Backlash:
     j_min_exact: float
     phi1_min: float
     tol: Tolerances
-    worst: dict[str, Any] = field(default_factory=dict)
-    settings: dict[str, Any] = field(default_factory=dict)
+    worst: Mapping[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freeze(self)  # read-only arrays and settings: a result is a value
 
     def per_tooth(self, kin: Kinematics, psi: float = 0.0) -> list[dict[str, float]]:
         """Per-tooth table at WG angle ψ (rad): every tooth whose tip reaches above the CS tip
@@ -138,8 +144,7 @@ def tooth_angles(z1: int, z2: int, psi: NDArray[np.float64]) -> NDArray[np.float
     """Undeformed angle φ of every tooth at every WG angle ψ (CS fixed, SPEC.md §2), folded into
     [−π/2, π/2): (W, z1).  The WG has two lobes, so a tooth at φ and at φ ± π sits alike."""
     k = np.arange(z1)
-    phi = 2 * math.pi * k[None, :] / z1 - (z2 / z1) * psi[:, None]
-    return phi - math.pi * np.round(phi / math.pi)
+    return fold_lobes(2 * math.pi * k[None, :] / z1 - (z2 / z1) * psi[:, None])[0]
 
 
 def _refine_min(kin, tooth, cs, tol, phi1, j, n_iter: int = 6) -> tuple[float, float]:
@@ -153,7 +158,7 @@ def _refine_min(kin, tooth, cs, tol, phi1, j, n_iter: int = 6) -> tuple[float, f
     im = np.clip(idx, 1, last - 1)
     ia, ib = im - 1, im + 1
     x, fx = parabolic_min(lambda v: flank_clearance(kin, tooth, cs, v, tol)[0],
-                          phi1[ia], phi1[im], phi1[ib], j[ia], j[im], j[ib], n_iter, ftol=1e-3 * tol.clear_mm)  # fmt: skip
+                          phi1[ia], phi1[im], phi1[ib], j[ia], j[im], j[ib], n_iter, ftol=tol.refine_mm)  # fmt: skip
     cand = np.r_[j[idx], fx]
     where = np.r_[phi1[idx], x]
     k = int(np.argmin(cand))

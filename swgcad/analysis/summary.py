@@ -6,25 +6,27 @@ second-conjugate gap, and the tooth trajectory with a no-intersection check.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..geometry._frozen import freeze
 from ..geometry.profile import flex_tooth
 from ..meshing.conjugate import CircularSpline, cs_radii, solve
 from ..meshing.cs import CsCurve, cs_curve, curve_from_solve
 from ..meshing.kinematics import kinematics
 from ..params import Design
-from ..tolerances import CLEAR_TOL_M, Tolerances, tolerances
+from ..tolerances import CLEAR_TOL_M, PAPER_MODULE_MM, REL_ROUNDING, Tolerances, tolerances
 from .backlash import Backlash, backlash, check_count
 from .clearance import clearance_detail, point_clearance, tooth_clearance
 
 __all__ = ["second_conjugate_gap", "effective_height", "ToothFigures", "tooth_figures", "Trajectory", "trajectory", "MeshAnalysis",
            "analyze"]  # fmt: skip
 
-CLEAR_TOL_MM = CLEAR_TOL_M * 0.35
+CLEAR_TOL_MM = CLEAR_TOL_M * PAPER_MODULE_MM
 """ε at the paper's m = 0.35 (0.021 µm), kept for old callers: the verdicts use
 :func:`swgcad.tolerances.tolerances` of the design, ε = CLEAR_TOL_M·m."""
 
@@ -82,7 +84,7 @@ def tooth_figures(design: Design, cs: CircularSpline | CsCurve) -> ToothFigures:
     pitch = 2 * math.pi / cs.z
 
     def thickness(r: float) -> float:
-        if not R[0] * (1 - 1e-12) <= r <= R[-1] * (1 + 1e-12):
+        if not R[0] * (1 - REL_ROUNDING) <= r <= R[-1] * (1 + REL_ROUNDING):
             return math.nan  # the summary reports it as None: not defined at this radius
         return r * (pitch - 2 * float(np.interp(r, R, T)))
 
@@ -115,6 +117,9 @@ class Trajectory:
     worst_phi1: float
     worst_point: NDArray[np.float64]
     tol_mm: float
+
+    def __post_init__(self) -> None:
+        freeze(self)  # read-only arrays and settings: a result is a value
 
     @property
     def clear(self) -> bool:
@@ -151,7 +156,10 @@ class MeshAnalysis:
     g2_mm: float
     trajectory: Trajectory
     conjugate: CircularSpline
-    settings: dict[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freeze(self)  # read-only arrays and settings: a result is a value
 
     def summary(self) -> dict[str, Any]:
         """The scalar results, µm / mm / deg / arcsec as named."""

@@ -11,6 +11,7 @@ skipped tooth never overlaps.  Overlap volumes are areas × face width (the part
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,14 +20,17 @@ from numpy.typing import NDArray
 
 from ..analysis.backlash import check_count, engagement_window, tooth_angles
 from ..analysis.clearance import tooth_clearance
+from ..geometry._frozen import freeze
+from ..geometry.frames import polar_point, rotate_cw
 from ..geometry.profile import flex_tooth, sample_segment
 from ..meshing.cs import CsCurve, cs_curve
 from ..meshing.kinematics import kinematics
 from ..params import Design
-from ..tolerances import AREA_TOL_M2, CLEAR_TOL_M, tolerances
+from ..tolerances import AREA_TOL_M2, CLEAR_TOL_M, PAPER_MODULE_MM, tolerances
 
 __all__ = [
     "CheckResult",
+    "WorstAngle",
     "check_design",
     "check_design_3d",
     "check_coning",
@@ -36,7 +40,7 @@ __all__ = [
 ]
 
 _SCALE = 1000.0  # µm inside Clipper: its 8 decimals are then 1e-11 mm
-AREA_TOL_MM2 = AREA_TOL_M2 * 0.35**2
+AREA_TOL_MM2 = AREA_TOL_M2 * PAPER_MODULE_MM**2
 """The area tolerance at the paper's m = 0.35 (0.1 µm²), kept for old callers; the check uses
 AREA_TOL_M2·m² of the design (:mod:`swgcad.tolerances`)."""
 
@@ -78,18 +82,14 @@ def cs_patch(
     the outline from the left end to the right end, closed outside at ``r_out``, (M, 2) mm."""
     one = cs.outline()[:-1]
     pitch = 2 * math.pi / cs.z
-    rings = []
-    for j in range(-pitches, pitches + 1):
-        c, s = math.cos(j * pitch), math.sin(j * pitch)
-        rings.append(np.stack([one[:, 0] * c + one[:, 1] * s, -one[:, 0] * s + one[:, 1] * c], axis=1))
-    inner = np.concatenate(rings)
+    inner = np.concatenate([rotate_cw(one, j * pitch) for j in range(-pitches, pitches + 1)])
     if tol is not None:
         inner = simplify(inner, tol)
     R = cs.r_root + 1.5 * (cs.r_root - cs.r_tip) if r_out is None else r_out
     a0 = math.atan2(inner[0, 0], inner[0, 1])
     a1 = math.atan2(inner[-1, 0], inner[-1, 1])
     arc = np.linspace(a1, a0, 64)
-    return np.vstack([inner, np.stack([R * np.sin(arc), R * np.cos(arc)], axis=1)])
+    return np.vstack([inner, polar_point(R, arc)])
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,10 @@ class CheckResult:
     teeth: list[list[int]]
     min_clearance_mm: NDArray[np.float64]
     n_checked: int
-    settings: dict[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freeze(self)  # read-only arrays and settings: a result is a value
 
     @property
     def interferes(self) -> bool:
@@ -116,14 +119,30 @@ class CheckResult:
         deep = tol is not None and bool(np.any(self.min_clearance_mm < -tol))
         return any(self.teeth) or deep
 
-    def worst(self) -> dict[str, Any]:
+    def worst(self) -> WorstAngle:
+        """The WG angle of the largest overlap (or, with none, of the smallest clearance)."""
         i = int(np.argmax(self.overlap_area_mm2))
         if not self.overlap_area_mm2[i] > 0 and np.all(np.isfinite(self.min_clearance_mm)):
             i = int(np.argmin(self.min_clearance_mm))
-        return {"psi_deg": math.degrees(self.psi[i]), "overlap_area_mm2": float(self.overlap_area_mm2[i]),
-                "overlap_volume_mm3": float(self.overlap_volume_mm3[i]), "teeth": self.teeth[i],
-                "min_clearance_um": float(self.min_clearance_mm[i] * 1e3),
-                "depth_um": float(max(0.0, -self.min_clearance_mm[i]) * 1e3)}  # fmt: skip
+        return WorstAngle(math.degrees(self.psi[i]), float(self.overlap_area_mm2[i]),
+                          float(self.overlap_volume_mm3[i]), tuple(self.teeth[i]),
+                          float(self.min_clearance_mm[i] * 1e3), float(max(0.0, -self.min_clearance_mm[i]) * 1e3))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class WorstAngle:
+    """The worst WG angle of a :class:`CheckResult`: its angle (deg), overlap area (mm²) and
+    volume (mm³), the teeth involved, the smallest clearance there (µm) and the depth −c (µm, ≥ 0)."""
+
+    psi_deg: float
+    overlap_area_mm2: float
+    overlap_volume_mm3: float
+    teeth: tuple[int, ...]
+    min_clearance_um: float
+    depth_um: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
 
 def check_design(design: Design, *, n_psi: int = 360, cs: CsCurve | None = None, n_flank: int = 200,
@@ -208,7 +227,7 @@ def worst_tooth_pose(design: Design, result: CheckResult, cs: CsCurve | None = N
     w = result.worst()
     i = int(np.argmax(result.overlap_area_mm2))
     phi = tooth_angles(kin.z1, kin.z2, result.psi[i : i + 1])[0]
-    k = w["teeth"][0] if w["teeth"] else int(np.argmin(np.abs(phi)))
+    k = w.teeth[0] if w.teeth else int(np.argmin(np.abs(phi)))
     q = kin.transform(kin.phi1_of_phi(np.array(phi[k])), tooth_polygon(design))
     import manifold3d as mf
 
@@ -225,7 +244,7 @@ AREA_TOL_3D_M2 = 2.45e-4
 patch simplified to SIMPLIFY_3D_M·m, i.e. that deep over 4·m of flank (3e-5 mm² at m = 0.35)."""
 SIMPLIFY_3D_M = 5.7e-5
 """Douglas–Peucker tolerance of the 3-D check's CS patch, × m (0.02 µm at m = 0.35)."""
-AREA_TOL_3D_MM2 = AREA_TOL_3D_M2 * 0.35**2  # at the paper's module, for old callers
+AREA_TOL_3D_MM2 = AREA_TOL_3D_M2 * PAPER_MODULE_MM**2  # at the paper's module, for old callers
 
 
 def check_design_3d(design: Design, *, n_psi: int = 36, cs: CsCurve | None = None, n_flank: int = 60) -> CheckResult:

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ..geometry.frames import apply_pose, fold_lobes, rotate_cw
 from ..geometry.profile import flex_tooth
 from ..meshing.conjugate import cs_radii
 from ..meshing.kinematics import kinematics
@@ -198,13 +199,13 @@ def chord_bounds_mm(design: Design) -> tuple[float, float]:
     return max(CHORD_MIN_MODULES * m, 1e-6 * flex_tooth(design).tip_radius), CHORD_MAX_MODULES * m
 
 
-def _validate(design, n_psi, chord_mm) -> float:
+def _validate(design: object, n_psi: object, chord_mm: object) -> float:
     if not isinstance(design, Design):
         raise ParameterError("design", type(design).__name__, "a swgcad Design (swgcad.preset or load_design)")
-    if isinstance(n_psi, bool) or not isinstance(n_psi, numbers.Integral) or not N_PSI_MIN <= n_psi <= N_PSI_MAX:
+    if isinstance(n_psi, bool) or not isinstance(n_psi, numbers.Integral) or not N_PSI_MIN <= int(n_psi) <= N_PSI_MAX:
         raise ParameterError("n_psi", n_psi, f"an integer in [{N_PSI_MIN}, {N_PSI_MAX}] (WG angles per revolution)")
     lo, hi = chord_bounds_mm(design)
-    if isinstance(chord_mm, bool) or not isinstance(chord_mm, numbers.Real) or not lo <= chord_mm <= hi:
+    if isinstance(chord_mm, bool) or not isinstance(chord_mm, numbers.Real) or not lo <= float(chord_mm) <= hi:
         raise ParameterError(
             "chord_mm",
             chord_mm,
@@ -276,7 +277,7 @@ def check_files(fs_stl, cs_stl, design: Design, *, n_psi: int = 36, chord_mm: fl
     if bore is None or not bore <= rim_in + tol:
         raise ParameterError("flexspline STL bore radius", None if bore is None else round(bore, 6),
                              f"a bore of at most r_m − t/2 = {rim_in:.4f} mm (+{tol:.3g}), the rim the kinematics assume")  # fmt: skip
-    reg = {}
+    reg: dict[str, float] = {}
     for what, c, z, space in (("flexspline", fs_c, z1, "tooth 0"), ("circular spline", cs_c, z2, "tooth space 0")):
         off, scatter = _registration(c, z)
         key = "fs" if what == "flexspline" else "cs"
@@ -294,25 +295,20 @@ def check_files(fs_stl, cs_stl, design: Design, *, n_psi: int = 36, chord_mm: fl
     V = np.asarray(fs.vertices)
     th = np.arctan2(V[:, 0], V[:, 1])
     j = np.mod(np.round(-th * z1 / (2 * math.pi)).astype(int), z1)  # tooth j sits at −2πj/z1
-    a = -2 * math.pi * j / z1
-    ca, sa = np.cos(a), np.sin(a)
-    x_loc = V[:, 0] * ca - V[:, 1] * sa  # undo place_on_ring
-    y_loc = V[:, 0] * sa + V[:, 1] * ca - tooth.r_m
+    loc = rotate_cw(V[:, :2], 2 * math.pi * j / z1)  # undo place_on_ring (tooth j at −2πj/z1)
+    loc[:, 1] -= tooth.r_m
     psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
     area = np.zeros(n_psi)
     teeth: list[list[int]] = []
     thick_max = 0.0
     for w, p in enumerate(psi):
         raw = 2 * math.pi * np.arange(z1) / z1 - (z2 / z1) * p
-        lobe = np.round(raw / math.pi)
-        phi_f = raw - math.pi * lobe
+        phi_f, lobe = fold_lobes(raw)
         phi1 = kin.phi1_of_phi(phi_f)
         beta, ox, oy = kin.pose(phi1)
         A = p + lobe * math.pi + (z1 / z2) * phi_f
-        b_, o_x, o_y, A_ = beta[j], ox[j], oy[j], A[j]
-        x = x_loc * np.cos(b_) + y_loc * np.sin(b_) + o_x
-        y = -x_loc * np.sin(b_) + y_loc * np.cos(b_) + o_y
-        Xd = np.stack([x * np.cos(A_) + y * np.sin(A_), -x * np.sin(A_) + y * np.cos(A_), V[:, 2]], axis=1)
+        xy = rotate_cw(apply_pose(loc, beta[j], ox[j], oy[j]), A[j])
+        Xd = np.column_stack([xy, V[:, 2]])
         deformed = trimesh.Trimesh(Xd, fs.faces, process=False)
         loops = _section(deformed, z_mid)
         fs_sec = mf.CrossSection([lp * _SCALE for lp in loops], mf.FillRule.EvenOdd)

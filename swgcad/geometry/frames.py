@@ -76,14 +76,16 @@ def apply_pose(xy: ArrayLike, beta: ArrayLike, origin_x: ArrayLike, origin_y: Ar
         The points in S2.  A direction (a normal) maps with ``rotate_cw(n, beta)`` alone.
     """
     out = rotate_cw(xy, beta)
-    return np.stack([out[..., 0] + origin_x, out[..., 1] + origin_y], axis=-1)
+    ox, oy = np.asarray(origin_x, dtype=float), np.asarray(origin_y, dtype=float)
+    return np.stack([out[..., 0] + ox, out[..., 1] + oy], axis=-1)
 
 
 def invert_pose(xy: ArrayLike, beta: ArrayLike, origin_x: ArrayLike, origin_y: ArrayLike) -> NDArray[np.float64]:
     """Map S2 points into S1, the inverse of :func:`apply_pose`: translate by −O1, then rotate
     counter-clockwise by β.  Shapes and units as for :func:`apply_pose`."""
     xy = np.asarray(xy, dtype=float)
-    d = np.stack([xy[..., 0] - origin_x, xy[..., 1] - origin_y], axis=-1)
+    ox, oy = np.asarray(origin_x, dtype=float), np.asarray(origin_y, dtype=float)
+    d = np.stack([xy[..., 0] - ox, xy[..., 1] - oy], axis=-1)
     return rotate_cw(d, -np.asarray(beta, dtype=float))
 
 

@@ -17,6 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 from .._dca import DcaGeometry
 from ..errors import ParameterError
 from ..params import MAX_FLANK_SAMPLES, MAX_RING_SAMPLES, Design, Tooth, whole_number
+from ..tolerances import REL_ON_CURVE, REL_ROUNDING
+from .frames import arc_angles, rotate_cw
 
 __all__ = ["Arc", "Line", "Segment", "FlexTooth", "flex_tooth", "SEGMENT_NAMES", "place_on_ring"]
 
@@ -133,7 +135,7 @@ class FlexTooth:
         except (TypeError, ValueError, OverflowError):
             raise ParameterError("FlexTooth.points(s)", s, "flank arc lengths: finite numbers in [0, l3] mm") from None
         l3 = self.geometry.l3
-        tol = 1e-9 * l3
+        tol = REL_ON_CURVE * l3
         if arr.size:
             bad = ~np.isfinite(arr) | (arr < -tol) | (arr > l3 + tol)
             if bad.any():
@@ -161,7 +163,7 @@ class FlexTooth:
         """
         g = self.geometry
         y = np.asarray(y, dtype=float)
-        tol = 1e-12 * max(1.0, abs(g.A[1]))
+        tol = REL_ROUNDING * max(1.0, abs(g.A[1]))
         y = np.where((y < g.D[1]) & (y > g.D[1] - tol), g.D[1], np.where((y > g.A[1]) & (y < g.A[1] + tol), g.A[1], y))
         with np.errstate(invalid="ignore"):
             convex = g.O_a[0] + np.sqrt(np.maximum(g.rho_a**2 - (y - g.O_a[1]) ** 2, 0.0))
@@ -237,9 +239,7 @@ class FlexTooth:
 def place_on_ring(xy: NDArray[np.float64], angle: float, r: float) -> NDArray[np.float64]:
     """Map tooth-frame points to the gear frame: frame origin at radius r, rotated ``angle``
     clockwise from +Y (SPEC.md §2 / M21 with β = γ = angle)."""
-    ca, sa = math.cos(angle), math.sin(angle)
-    x, y = xy[..., 0], xy[..., 1] + r
-    return np.stack([x * ca + y * sa, -x * sa + y * ca], axis=-1)
+    return rotate_cw(np.stack([xy[..., 0], xy[..., 1] + r], axis=-1), angle)
 
 
 def _reverse(seg: Segment) -> Segment:
@@ -264,13 +264,7 @@ def sample_segment(seg: Segment, n: int) -> NDArray[np.float64]:
         p0, p1 = np.asarray(seg.start), np.asarray(seg.end)
         return p0 + t[:, None] * (p1 - p0)
     c = np.asarray(seg.center)
-    a0 = math.atan2(seg.start[1] - c[1], seg.start[0] - c[0])
-    am = math.atan2(seg.mid[1] - c[1], seg.mid[0] - c[0])
-    a1 = math.atan2(seg.end[1] - c[1], seg.end[0] - c[0])
-    # sweep through mid: choose the direction in which mid lies between start and end
-    d1 = (am - a0) % (2 * math.pi)
-    d2 = (a1 - a0) % (2 * math.pi)
-    sweep = d2 if d1 <= d2 else d2 - 2 * math.pi
+    a0, sweep = arc_angles(c, seg.start, seg.mid, seg.end)  # the sweep runs through mid
     a = a0 + t * sweep
     return c + seg.radius * np.stack([np.cos(a), np.sin(a)], axis=-1)
 

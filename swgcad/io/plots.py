@@ -6,13 +6,17 @@ Every figure carries the settings that produced it in a footer line (SPEC.md §9
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .._io import write_atomic
+from ..geometry.frames import polar_point, rotate_cw
+
+if TYPE_CHECKING:
+    from ..optimize.search import ParetoFront
 
 __all__ = [
     "plot_profile",
@@ -35,7 +39,7 @@ def _mpl():
     return plt
 
 
-def _footer(fig, settings: dict[str, Any]) -> None:
+def _footer(fig, settings: Mapping[str, Any]) -> None:
     text = "  ".join(f"{k}={_short(v)}" for k, v in settings.items())
     fig.text(0.01, 0.005, text, fontsize=6.5, color="0.35", ha="left", va="bottom", wrap=True)
 
@@ -55,7 +59,11 @@ def save_figure(fig, path: str | Path, formats: Iterable[str] = ("png",)) -> lis
     p = Path(path)
     for fmt in formats:
         target = p.with_suffix("." + fmt)
-        write_atomic(target, lambda t, fmt=fmt: fig.savefig(t, format=fmt, dpi=150))
+
+        def write(t: Path, fmt: str = fmt) -> None:
+            fig.savefig(t, format=fmt, dpi=150)
+
+        write_atomic(target, write)
         out.append(target)
     plt.close(fig)
     return out
@@ -66,13 +74,12 @@ def _draw_cs(ax, cs) -> float:
     out = cs.outline()
     pitch = 2 * math.pi / cs.z
     for j in (-1, 0, 1):
-        ca, sa = math.cos(j * pitch), math.sin(j * pitch)
-        ax.plot(out[:, 0] * ca + out[:, 1] * sa, -out[:, 0] * sa + out[:, 1] * ca, color="k", lw=1.3,
-                label="circular spline" if j == 0 else None)  # fmt: skip
+        q = rotate_cw(out, j * pitch)
+        ax.plot(q[:, 0], q[:, 1], color="k", lw=1.3, label="circular spline" if j == 0 else None)
     return pitch
 
 
-def _finish_s2(fig, ax, title: str, settings: dict[str, Any]):
+def _finish_s2(fig, ax, title: str, settings: Mapping[str, Any]):
     """Labels, legend, grid and the settings footer of a figure drawn in the CS frame S2."""
     ax.set_xlabel("$X_2$ (mm)")
     ax.set_ylabel("$Y_2$ (mm)")
@@ -84,7 +91,7 @@ def _finish_s2(fig, ax, title: str, settings: dict[str, Any]):
     return fig
 
 
-def plot_profile(tooth, design, settings: dict[str, Any]):
+def plot_profile(tooth, design, settings: Mapping[str, Any]):
     """The flexspline DCA tooth in S1: segments coloured, arc centres, pitch line, normals."""
     from ..geometry.profile import SEGMENT_NAMES, sample_segment
 
@@ -121,7 +128,7 @@ def plot_profile(tooth, design, settings: dict[str, Any]):
         ax2.plot(q[:, 0], q[:, 1], color="k", lw=1)
     a = np.linspace(-3 * math.pi / tooth.z, 3 * math.pi / tooth.z, 200)
     for r, lab in ((design.gear.r1, "pitch circle r1"), (tooth.r_m, "neutral circle r_m")):
-        ax2.plot(r * np.sin(a), r * np.cos(a), "--", lw=0.7, label=lab)
+        ax2.plot(*polar_point(r, a).T, "--", lw=0.7, label=lab)
     ax2.set_aspect("equal")
     ax2.set_title("three teeth of the undeformed flexspline")
     ax2.set_xlabel("X (mm)")
@@ -133,7 +140,7 @@ def plot_profile(tooth, design, settings: dict[str, Any]):
     return fig
 
 
-def plot_conjugate_zones(results: dict[str, Any], tooth, settings: dict[str, Any]):
+def plot_conjugate_zones(results: dict[str, Any], tooth, settings: Mapping[str, Any]):
     """φ1* against s for both branches (seed §3.1), one panel per mapping in ``results``."""
     plt = _mpl()
     n = len(results)
@@ -162,7 +169,7 @@ def plot_conjugate_zones(results: dict[str, Any], tooth, settings: dict[str, Any
     return fig
 
 
-def plot_cs_profile(cs, tooth, kin, settings: dict[str, Any], n_poses: int = 41):
+def plot_cs_profile(cs, tooth, kin, settings: Mapping[str, Any], n_poses: int = 41):
     """The CS tooth space with the FS tooth posed through the mesh, the conjugate branches
     coloured: a picture of the swept region and its boundary (seed §3.2)."""
     plt = _mpl()
@@ -182,7 +189,7 @@ def plot_cs_profile(cs, tooth, kin, settings: dict[str, Any], n_poses: int = 41)
     half = math.pi / cs.z
     a = np.linspace(-half, half, 100)
     for r, lab in ((cs.r_tip, "CS tip $r_{a2}$"), (cs.r_root, "CS root $r_{f2}$")):
-        ax.plot(r * np.sin(a), r * np.cos(a), "--", lw=0.6, label=lab)
+        ax.plot(*polar_point(r, a).T, "--", lw=0.6, label=lab)
     ax.set_aspect("equal")
     ax.set_xlim(-1.05 * cs.r_root * math.sin(half), 1.05 * cs.r_root * math.sin(half))
     ax.set_ylim(cs.r_tip - 0.35, cs.r_root + 0.08)
@@ -190,7 +197,7 @@ def plot_cs_profile(cs, tooth, kin, settings: dict[str, Any], n_poses: int = 41)
                       f"({cs.settings['mapping']})", settings)  # fmt: skip
 
 
-def plot_backlash(analyses: dict[str, Any], settings: dict[str, Any]):
+def plot_backlash(analyses: dict[str, Any], settings: Mapping[str, Any]):
     """Backlash J(ψ) over a WG revolution for one or more designs (seed §3.3), per flank, and the
     flank clearance j(φ1) along the tooth path that it is built from."""
     plt = _mpl()
@@ -221,7 +228,7 @@ def plot_backlash(analyses: dict[str, Any], settings: dict[str, Any]):
     return fig
 
 
-def plot_trajectory(analysis, settings: dict[str, Any], n_poses: int = 31):
+def plot_trajectory(analysis, settings: Mapping[str, Any], n_poses: int = 31):
     """The FS tooth moving through a CS tooth space over a WG revolution (seed §3.2): the tooth
     outline at poses through the mesh and the closed loops traced by its tip and pitch point."""
     from ..geometry.profile import flex_tooth
@@ -251,7 +258,7 @@ def plot_trajectory(analysis, settings: dict[str, Any], n_poses: int = 31):
                       settings)  # fmt: skip
 
 
-def plot_flank_clearance(s, d, phi1, settings: dict[str, Any], title: str):
+def plot_flank_clearance(s, d, phi1, settings: Mapping[str, Any], title: str):
     """Clearance d(s) along the right flank at a few tooth positions φ1."""
     plt = _mpl()
     fig, ax = plt.subplots(figsize=(8, 4.8))
@@ -271,7 +278,7 @@ def plot_flank_clearance(s, d, phi1, settings: dict[str, Any], title: str):
     return fig
 
 
-def plot_profiles(analysis, settings: dict[str, Any]):
+def plot_profiles(analysis, settings: Mapping[str, Any]):
     """FS and CS tooth profiles together: the FS tooth undeformed at the major axis position
     r_m + u0 inside the CS tooth space, and the CS outline of three pitches."""
     from ..geometry.profile import flex_tooth, place_on_ring
@@ -291,7 +298,7 @@ def plot_profiles(analysis, settings: dict[str, Any]):
     return _finish_s2(fig, ax, f"{d.name}: tooth profiles ({cs.settings.get('cs_definition')} CS)", settings)
 
 
-def plot_convergence(history: list[dict[str, float]], settings: dict[str, Any]):
+def plot_convergence(history: list[dict[str, float]], settings: Mapping[str, Any]):
     """Best objective value per generation."""
     plt = _mpl()
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -306,12 +313,12 @@ def plot_convergence(history: list[dict[str, float]], settings: dict[str, Any]):
     return fig
 
 
-def plot_pareto(front: dict[str, Any], points: dict[str, tuple[float, float]], settings: dict[str, Any]):
+def plot_pareto(front: ParetoFront, points: dict[str, tuple[float, float]], settings: Mapping[str, Any]):
     """The (J, h_e) Pareto front with labelled designs (initial, weighted-sum optimum)."""
     plt = _mpl()
     fig, ax = plt.subplots(figsize=(7, 5))
-    if len(front["J_um"]):
-        ax.plot(front["J_um"], front["h_e_mm"], "o-", ms=4, color="tab:blue", label="NSGA-II front")
+    if len(front.J_um):
+        ax.plot(front.J_um, front.h_e_mm, "o-", ms=4, color="tab:blue", label="NSGA-II front")
     for (label, (J, h)), m in zip(points.items(), ("s", "*", "D", "^")):
         ax.plot([J], [h], m, ms=10, label=label)
     ax.set_xlabel(f"backlash metric J = {settings.get('metric', '')} (µm)")
@@ -324,7 +331,7 @@ def plot_pareto(front: dict[str, Any], points: dict[str, tuple[float, float]], s
     return fig
 
 
-def plot_drawing(loops: dict[str, list], settings: dict[str, Any], detail_center=(0.0, 28.3), detail_half=1.2):
+def plot_drawing(loops: dict[str, list], settings: Mapping[str, Any], detail_center=(0.0, 28.3), detail_half=1.2):
     """A 2-D drawing of the part outlines (top view) with a detail of the mesh at the major axis."""
     plt = _mpl()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 6.5))
@@ -351,7 +358,7 @@ def plot_drawing(loops: dict[str, list], settings: dict[str, Any], detail_center
     return fig
 
 
-def plot_check(result, settings: dict[str, Any]):
+def plot_check(result, settings: Mapping[str, Any]):
     """Overlap area and minimum clearance against the WG angle."""
     plt = _mpl()
     fig, (ax, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
@@ -370,7 +377,7 @@ def plot_check(result, settings: dict[str, Any]):
     return fig
 
 
-def plot_worst(tooth_poly, patch, tooth: int, psi_deg: float, settings: dict[str, Any], overlap=()):
+def plot_worst(tooth_poly, patch, tooth: int, psi_deg: float, settings: Mapping[str, Any], overlap=()):
     """The worst angle, zoomed on the worst tooth: the posed FS tooth over the CS patch."""
     plt = _mpl()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 5.5))
@@ -406,7 +413,7 @@ def plot_worst(tooth_poly, patch, tooth: int, psi_deg: float, settings: dict[str
     return fig
 
 
-def plot_render(meshes: dict[str, tuple[Any, Any, tuple[float, float, float]]], settings: dict[str, Any],
+def plot_render(meshes: dict[str, tuple[Any, Any, tuple[float, float, float]]], settings: Mapping[str, Any],
                 zoom: tuple[float, float, float] | None = None, title: str = ""):  # fmt: skip
     """A shaded 3-D rendering of triangle meshes {name: (vertices (N, 3), faces (M, 3), rgb)}:
     the whole assembly and, with ``zoom`` = (x, y, half-width), a close-up of the mesh there."""
@@ -422,7 +429,7 @@ def plot_render(meshes: dict[str, tuple[Any, Any, tuple[float, float, float]]], 
         lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
         for V, F, rgb in meshes.values():
             V, F = np.asarray(V), np.asarray(F)
-            if k == 1:  # the top of the face width around the zoom point: teeth end faces and flanks
+            if k == 1 and zoom is not None:  # the top of the face width around the zoom point: end faces, flanks
                 x0, y0, h = zoom
                 tri_all = V[F]
                 inside = np.all((np.abs(tri_all[:, :, 0] - x0) < h) & (np.abs(tri_all[:, :, 1] - y0) < h), axis=1)
@@ -437,7 +444,7 @@ def plot_render(meshes: dict[str, tuple[Any, Any, tuple[float, float, float]]], 
             ax.add_collection3d(Poly3DCollection(tri, facecolors=cols, edgecolors="none", linewidths=0))
             lo, hi = np.minimum(lo, tri.reshape(-1, 3).min(0)), np.maximum(hi, tri.reshape(-1, 3).max(0))
         mid, span = 0.5 * (lo + hi), 0.5 * np.max(hi - lo)
-        if k == 1:
+        if k == 1 and zoom is not None:
             mid[:2], span = zoom[:2], zoom[2]
             mid[2] = hi[2] - span
         ax.set_xlim(mid[0] - span, mid[0] + span)

@@ -1,126 +1,33 @@
-"""Meshing equation, all its roots, and the conjugate circular-spline profile (SPEC.md §5, §6).
-
-The meshing function is separable (SPEC.md §5):
-
-    f(s, φ1) = β'(φ1)·c(s) + a(φ1)·n_x(s) + b(φ1)·n_y(s),   c = n_x·y − n_y·x,
-
-so the bracketing grid over (φ1, s) is one (N_φ × 3)·(3 × N_s) product; all brackets are then
-refined together by a vectorised safeguarded regula falsi (Illinois) to ≤ 1e-12 rad.
+"""The conjugate circular-spline profile (SPEC.md §5, §6): the roots of the meshing equation
+(:mod:`swgcad.meshing.roots`, re-exported here) mapped to S2, kept where they lie on the boundary
+of the region the tooth sweeps, completed by the corner trajectories.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ConvergenceError, ParameterError
+from ..errors import ParameterError
+from ..geometry._frozen import freeze
+from ..geometry.frames import invert_pose, polar_point, rotate_cw
 from ..geometry.profile import FlexTooth, flex_tooth
 from ..params import Design
-from ..tolerances import BOUNDARY_TOL_M
+from ..tolerances import BOUNDARY_TOL_M, PAPER_MODULE_MM
 from .kinematics import Kinematics, kinematics
+from .roots import ROOT_TOL_RAD, Roots, find_roots, meshing_function
 
 __all__ = ["ROOT_TOL_RAD", "BOUNDARY_TOL_MM", "covering_depth", "max_covering_depth", "Roots", "find_roots", "meshing_function", "CircularSpline",
            "ConjugateZone", "solve", "cs_radii"]  # fmt: skip
 
-ROOT_TOL_RAD = 1e-12
-"""Roots of the meshing equation are refined to this bracket width (SPEC.md §9)."""
-BOUNDARY_TOL_MM = 1e-6
-"""At the paper's m = 0.35, about the module-scaled tolerance
-:data:`swgcad.tolerances.BOUNDARY_TOL_M`·m that the solve uses (kept for old callers)."""
-
-
-def meshing_function(kin: Kinematics, xy: NDArray[np.float64], n: NDArray[np.float64], phi1: NDArray[np.float64]):
-    """f(s, φ1) of SPEC.md §5 for paired arrays (broadcasting) of points, normals and φ1."""
-    dbeta, a, b = kin.rates(phi1)
-    c = n[..., 0] * xy[..., 1] - n[..., 1] * xy[..., 0]
-    return dbeta * c + a * n[..., 0] + b * n[..., 1]
-
-
-@dataclass(frozen=True)
-class Roots:
-    """Every root φ1* ∈ [−π/2, π/2] of f(s, ·) for every sampled s.
-
-    Attributes (all (M,) arrays over the roots found)
-    ----------
-    index : index into the sampled s of each root
-    phi1 : the root, rad
-    branch : roots of one s numbered in increasing φ1: 1 = branch I (nearest the major axis on the
-        engaging side), 2 = branch II, 3 … further
-    """
-
-    index: NDArray[np.intp]
-    phi1: NDArray[np.float64]
-    branch: NDArray[np.int8]
-    n_grid: int
-
-
-def find_roots(kin: Kinematics, xy: NDArray[np.float64], n: NDArray[np.float64], n_grid: int,
-               lo: float = -math.pi / 2, hi: float = math.pi / 2) -> Roots:  # fmt: skip
-    """All roots of the meshing equation on [lo, hi] ⊆ [−π/2, π/2] for each flank sample.
-
-    Sign changes of f on a grid of step π/(n_grid − 1) bracket the roots; each bracket is
-    refined to ``ROOT_TOL_RAD``.  Two roots closer than the grid step can be missed: this
-    happens only within a grid step of a fold, where two branches meet.
-    """
-    step = math.pi / (n_grid - 1)
-    k0, k1 = math.floor((lo + math.pi / 2) / step), math.ceil((hi + math.pi / 2) / step)
-    grid = np.clip(-math.pi / 2 + step * np.arange(max(k0, 0), min(k1, n_grid - 1) + 1), -math.pi / 2, math.pi / 2)
-    dbeta, a, b = kin.rates(grid)
-    c = n[:, 0] * xy[:, 1] - n[:, 1] * xy[:, 0]
-    F = np.stack([dbeta, a, b], axis=1) @ np.stack([c, n[:, 0], n[:, 1]], axis=0)  # (N_φ, N_s)
-    neg = F < 0
-    i, j = np.nonzero(neg[:-1] != neg[1:])
-    lo, hi = grid[i], grid[i + 1]
-    flo, fhi = F[i, j], F[i + 1, j]
-    root = _refine(kin, xy[j], n[j], lo, hi, flo, fhi)
-    order = np.lexsort((root, j))
-    j, root = j[order], root[order]
-    first = np.r_[True, j[1:] != j[:-1]]
-    start = np.maximum.accumulate(np.where(first, np.arange(len(j)), 0))
-    branch = (np.arange(len(j)) - start + 1).astype(np.int8)
-    return Roots(j, root, branch, n_grid)
-
-
-def _refine(kin, xy, n, lo, hi, flo, fhi, max_iter: int = 100):
-    """Vectorised Illinois regula falsi with bisection fallback; brackets shrink to ROOT_TOL_RAD."""
-    lo, hi, flo, fhi = lo.copy(), hi.copy(), flo.copy(), fhi.copy()
-    side = np.zeros(lo.shape, dtype=np.int8)
-    x = 0.5 * (lo + hi)
-    active = np.ones(lo.shape, dtype=bool)
-    for it in range(max_iter):
-        idx = np.nonzero(active)[0]
-        if idx.size == 0:
-            break
-        l, h, fl, fh = lo[idx], hi[idx], flo[idx], fhi[idx]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xs = (l * fh - h * fl) / (fh - fl)
-        bad = ~np.isfinite(xs) | (xs <= l) | (xs >= h)
-        if it % 4 == 3:  # a bisection now and then guarantees the bracket keeps shrinking
-            bad[:] = True
-        xs = np.where(bad, 0.5 * (l + h), xs)
-        fx = meshing_function(kin, xy[idx], n[idx], xs)
-        x[idx] = xs
-        left = (fx < 0) == (fl < 0)  # root is in [xs, h]
-        sd = side[idx]
-        # Illinois: halve the function value kept twice on the same side
-        new_fh = np.where(left & (sd == 1), fh * 0.5, fh)
-        new_fl = np.where(~left & (sd == -1), fl * 0.5, fl)
-        lo[idx] = np.where(left, xs, l)
-        flo[idx] = np.where(left, fx, new_fl)
-        hi[idx] = np.where(left, h, xs)
-        fhi[idx] = np.where(left, new_fh, fx)
-        side[idx] = np.where(left, 1, -1)
-        width = hi[idx] - lo[idx]
-        done = (width <= ROOT_TOL_RAD) | (fx == 0)
-        x[idx] = np.where(done & (fx != 0), 0.5 * (lo[idx] + hi[idx]), xs)
-        active[idx[done]] = False
-    if active.any():
-        raise ConvergenceError(f"meshing equation: {int(active.sum())} roots not refined to {ROOT_TOL_RAD} rad")
-    return x
+BOUNDARY_TOL_MM = BOUNDARY_TOL_M * PAPER_MODULE_MM
+"""The module-scaled tolerance :data:`swgcad.tolerances.BOUNDARY_TOL_M`·m that the solve uses, at
+the paper's m = 0.35 (1.05 nm; kept for old callers)."""
 
 
 # --------------------------------------------------------------------------- CS geometry
@@ -140,11 +47,8 @@ def covering_depth(kin: Kinematics, tooth: FlexTooth, P: NDArray[np.float64], po
     corner the flank is extended vertically at x_D (the root land is wider still).
     """
     beta, ox, oy = kin.pose(poses)
-    cb, sb = np.cos(beta), np.sin(beta)
-    dx = P[:, None, 0] - ox
-    dy = P[:, None, 1] - oy
-    x = dx * cb - dy * sb  # inverse of M21: rotate back by β
-    y = dx * sb + dy * cb
+    q = invert_pose(P[:, None, :], beta, ox, oy)  # (len(P), K, 2) in S1
+    x, y = q[..., 0], q[..., 1]
     g = tooth.geometry
     w = tooth.half_width(np.clip(y, g.D[1], g.A[1]))
     return np.where(y <= g.A[1], w - np.abs(x), -np.inf)  # the tooth is symmetric
@@ -283,7 +187,7 @@ def _close_to_tip(curves, flank, normals, flank_branch, r_tip: float):
     R = np.hypot(flank[:, 0], flank[:, 1])
     T = np.arctan2(flank[:, 0], flank[:, 1])
     keep = (R > r_tip * (1 + 1e-13)) & (T < T_tip)  # the new first point replaces anything at or below it
-    p = np.array([[r_tip * math.sin(T_tip), r_tip * math.cos(T_tip)]])
+    p = polar_point(r_tip, T_tip)[None]
     n0 = normals[keep][:1] if keep.any() else normals[:1]
     b0 = flank_branch[keep][:1] if keep.any() else flank_branch[:1]
     return np.vstack([p, flank[keep]]), np.vstack([n0, normals[keep]]), np.r_[b0, flank_branch[keep]]
@@ -365,7 +269,10 @@ class CircularSpline:
     r_root: float
     z: int
     zones: tuple[ConjugateZone, ...]
-    settings: dict[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freeze(self)  # read-only arrays and settings: a result is a value
 
     def branch_mask(self, branch: int) -> NDArray[np.bool_]:
         return self.branch == branch
@@ -385,11 +292,11 @@ class CircularSpline:
 
         def arc(r: float, a0: float, a1: float, n: int) -> NDArray[np.float64]:
             a = np.linspace(a0, a1, n + 1)
-            return np.stack([r * np.sin(a), r * np.cos(a)], axis=-1)
+            return polar_point(r, a)
 
         right = self.flank
         if R[-1] < self.r_root * (1 - 1e-13):
-            top = np.array([[self.r_root * math.sin(th_root), self.r_root * math.cos(th_root)]])
+            top = polar_point(self.r_root, th_root)[None]
             right = np.concatenate([right, top])
         left = right * np.array([-1.0, 1.0])  # tip → root
         root = arc(self.r_root, -th_root, th_root, 2 * n_arc)[1:-1]
@@ -406,9 +313,7 @@ class CircularSpline:
         """The closed CS outline for all z teeth (no repeated point), (M, 2) mm, S2."""
         one = self.outline_one(n_arc)[:-1]
         a = 2 * math.pi * np.arange(self.z) / self.z  # each pitch runs clockwise, so do the copies
-        ca, sa = np.cos(a)[:, None], np.sin(a)[:, None]
-        x, y = one[None, :, 0], one[None, :, 1]
-        return np.stack([x * ca + y * sa, -x * sa + y * ca], axis=-1).reshape(-1, 2)
+        return rotate_cw(one[None], a[:, None]).reshape(-1, 2)
 
 
 def solve(design: Design, *, mapping: str | None = None, shape: str | None = None) -> CircularSpline:

@@ -17,7 +17,8 @@ Definitions (``analysis.cs`` and friends):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -26,8 +27,11 @@ from numpy.typing import NDArray
 
 from .._dca import dca_violations
 from ..errors import ParameterError
+from ..geometry._frozen import freeze
+from ..geometry.frames import polar_point, rotate_cw
 from ..geometry.profile import FlexTooth
-from ..params import Design, Tooth
+from ..params import CS_KINDS, Design, Tooth
+from .kinematics import check_choice
 
 __all__ = ["CsCurve", "cs_curve", "curve_from_solve", "envelope_curve", "dca_curve"]
 
@@ -44,7 +48,10 @@ class CsCurve:
     r_tip: float
     r_root: float
     z: int
-    settings: dict[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freeze(self)  # read-only arrays and settings: a result is a value
 
     @property
     def half_pitch(self) -> float:
@@ -74,7 +81,7 @@ class CsCurve:
         right_r = self.radius
         t = np.concatenate([-right_t[::-1], right_t[1:]])
         r = np.concatenate([right_r[::-1], right_r[1:]])
-        return np.stack([r * np.sin(t), r * np.cos(t)], axis=-1)
+        return polar_point(r, t)
 
     def signed_gap(self, P: NDArray[np.float64]) -> NDArray[np.float64]:
         """|P| − R_cs(Θ(P)): negative in the tooth space, positive inside CS material, mm."""
@@ -88,7 +95,7 @@ class CsCurve:
         smallest feature (µm against tenths of mm)."""
         if a_mm == 0:
             return self
-        xy = np.stack([self.radius * np.sin(self.theta), self.radius * np.cos(self.theta)], axis=-1)
+        xy = polar_point(self.radius, self.theta)
         # extend by mirror at both ends so the end vertices get symmetric normals
         ext = np.vstack([xy[1:2] * [-1, 1], xy, _mirror_about(xy[-2], self.half_pitch)])
         seg = np.diff(ext, axis=0)
@@ -114,7 +121,7 @@ def _mirror_about(p: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
     """Mirror point ``p`` about the radial line at polar angle ``angle`` (clockwise from +Y)."""
     R, th = np.hypot(*p), np.arctan2(p[0], p[1])
     t2 = 2 * angle - th
-    return np.array([[R * np.sin(t2), R * np.cos(t2)]])
+    return polar_point(R, t2)[None]
 
 
 def _curve_from_flank(flank: NDArray[np.float64], r_tip: float, r_root: float, z: int, settings) -> CsCurve:
@@ -153,8 +160,7 @@ def envelope_curve(design: Design, cs=None) -> CsCurve:
     curve = curve_from_solve(cs)
     a = design.analysis.flank_allowance_um
     curve = curve.offset(a * 1e-3)  # positive: a wider tooth space
-    curve.settings.update(flank_allowance_um=a)
-    return curve
+    return replace(curve, settings={**curve.settings, "flank_allowance_um": a})
 
 
 def dca_curve(design: Design, tooth: Tooth | None = None, n: int = 1200) -> CsCurve:
@@ -175,7 +181,7 @@ def dca_curve(design: Design, tooth: Tooth | None = None, n: int = 1200) -> CsCu
     # mirror x (tooth space 0 is on the −x side of CS tooth 0) and rotate to its axis Θ = π/z2
     x, rl = -xy[:, 0], g2.r2 - (xy[:, 1] - geo.y_p)
     a0 = math.pi / g2.z_circ
-    flank = np.stack([x * math.cos(a0) + rl * math.sin(a0), -x * math.sin(a0) + rl * math.cos(a0)], axis=-1)
+    flank = rotate_cw(np.stack([x, rl], axis=-1), a0)
     R = np.hypot(flank[:, 0], flank[:, 1])
     order = np.argsort(R)
     settings = {"design": design.name, "cs_definition": "dca", "cs_tooth": dict(cs_tooth.__dict__), "n": n}
@@ -184,11 +190,15 @@ def dca_curve(design: Design, tooth: Tooth | None = None, n: int = 1200) -> CsCu
 
 
 def cs_curve(design: Design) -> CsCurve:
-    """The CS ``design.analysis`` says to measure against."""
-    if design.analysis.cs == "dca":
+    """The CS ``design.analysis`` says to measure against (``envelope`` or ``dca``; anything else
+    is a :class:`ParameterError`)."""
+    kind = check_choice("analysis.cs", design.analysis.cs, CS_KINDS)
+    if kind == "dca":
         c = dca_curve(design)
         a_mm = design.analysis.flank_allowance_um
         if a_mm:
             raise ParameterError("analysis.flank_allowance_um", a_mm, "0 for the dca CS (give its own coefficients)")
         return c
-    return envelope_curve(design)
+    if kind == "envelope":
+        return envelope_curve(design)
+    raise ParameterError("analysis.cs", kind, "one of " + ", ".join(map(repr, CS_KINDS)))  # pragma: no cover

@@ -14,14 +14,36 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConvergenceError, ParameterError
-from ..params import MAPPINGS, WG_SHAPES, Design
+from ..geometry._frozen import freeze
+from ..geometry.frames import apply_pose, rotate_cw
+from ..params import MAPPINGS, WG_SHAPES, Design, MappingName, WgShape
 
-__all__ = ["NeutralCurve", "Kinematics", "Angles", "kinematics"]
+__all__ = ["NeutralCurve", "Kinematics", "Angles", "kinematics", "check_choice", "as_mapping", "as_wg_shape"]
+
+
+def check_choice(field: str, value: object, allowed: tuple[str, ...]) -> str:
+    """``value`` if it is one of ``allowed``, else a :class:`ParameterError` naming ``field``, the
+    value and the allowed names (a misspelt option is never reinterpreted, STYLE.md habit 3)."""
+    if not isinstance(value, str) or value not in allowed:
+        raise ParameterError(field, value, "one of " + ", ".join(repr(c) for c in allowed))
+    return value
+
+
+def as_mapping(value: object, field: str = "mapping") -> MappingName:
+    """``value`` as a :data:`~swgcad.params.MappingName`, else a :class:`ParameterError`."""
+    return cast(MappingName, check_choice(field, value, MAPPINGS))
+
+
+def as_wg_shape(value: object, field: str = "wave_generator.shape") -> WgShape:
+    """``value`` as a :data:`~swgcad.params.WgShape`, else a :class:`ParameterError`."""
+    return cast(WgShape, check_choice(field, value, WG_SHAPES))
+
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
 _GL8_X, _GL8_W = np.polynomial.legendre.leggauss(8)
@@ -32,7 +54,10 @@ class NeutralCurve:
     """Deformed neutral curve r(φ1) = Σ_k coeffs[k]·cos(2kφ1), mm."""
 
     coeffs: tuple[float, ...]
-    shape: str
+    shape: WgShape
+
+    def __post_init__(self) -> None:
+        check_choice("NeutralCurve.shape", self.shape, WG_SHAPES)
 
     @classmethod
     def cosine(cls, r_m: float, u0: float) -> NeutralCurve:
@@ -79,7 +104,7 @@ class NeutralCurve:
         return cls(tuple(float(v) for v in c), "elliptical")
 
     def _k(self) -> NDArray[np.float64]:
-        return 2.0 * np.arange(len(self.coeffs))
+        return 2.0 * np.arange(len(self.coeffs), dtype=float)
 
     def r(self, phi1: ArrayLike) -> NDArray[np.float64]:
         phi1 = np.asarray(phi1, dtype=float)
@@ -150,6 +175,9 @@ class Angles:
     a: NDArray[np.float64]
     b: NDArray[np.float64]
 
+    def __post_init__(self) -> None:
+        freeze(self)  # read-only arrays and settings: a result is a value
+
 
 @dataclass(frozen=True)
 class Kinematics:
@@ -159,11 +187,14 @@ class Kinematics:
     """
 
     curve: NeutralCurve
-    mapping: str
+    mapping: MappingName
     r_m: float
     u0: float
     z1: int
     z2: int
+
+    def __post_init__(self) -> None:
+        check_choice("Kinematics.mapping", self.mapping, MAPPINGS)
 
     @property
     def ratio(self) -> float:
@@ -206,7 +237,9 @@ class Kinematics:
             return (math.pi / 2) * S / self.quarter_length
         if m == "seed":
             return S / (self.r_m + self.z1 * self.l_w / (2 * math.pi))
-        return S / self.r_m  # arc-length
+        if m == "arc-length":
+            return S / self.r_m
+        raise ParameterError("Kinematics.mapping", m, "one of " + ", ".join(map(repr, MAPPINGS)))  # pragma: no cover
 
     def dphi(self, phi1: ArrayLike) -> NDArray[np.float64]:
         """dφ/dφ1 (no arc-length integral needed: the meshing equation only uses this)."""
@@ -220,7 +253,9 @@ class Kinematics:
             return (math.pi / 2) * v / self.quarter_length
         if m == "seed":
             return v / (self.r_m + self.z1 * self.l_w / (2 * math.pi))
-        return v / self.r_m
+        if m == "arc-length":
+            return v / self.r_m
+        raise ParameterError("Kinematics.mapping", m, "one of " + ", ".join(map(repr, MAPPINGS)))  # pragma: no cover
 
     def phi1_of_phi(self, phi: ArrayLike) -> NDArray[np.float64]:
         """Inverse of :meth:`phi`, by Newton (φ(φ1) is strictly increasing), rad."""
@@ -286,29 +321,29 @@ class Kinematics:
         pass ``phi1[:, None]``.  Returns xy2 (and n2 if normals are given).
         """
         beta, ox, oy = self.pose(phi1)
-        cb, sb = np.cos(beta), np.sin(beta)
-        x, y = xy[..., 0], xy[..., 1]
-        out = np.stack([x * cb + y * sb + ox, -x * sb + y * cb + oy], axis=-1)
+        out = apply_pose(xy, beta, ox, oy)
         if normals is None:
             return out
-        nx, ny = normals[..., 0], normals[..., 1]
-        return out, np.stack([nx * cb + ny * sb, -nx * sb + ny * cb], axis=-1)
+        return out, rotate_cw(normals, beta)
 
 
 def kinematics(design: Design, *, mapping: str | None = None, shape: str | None = None) -> Kinematics:
-    """Kinematics of ``design``; ``mapping`` / ``shape`` override the design's settings."""
-    mapping = design.analysis.mapping if mapping is None else mapping
-    shape = design.wave_generator.shape if shape is None else shape
-    if mapping not in MAPPINGS:
-        raise ParameterError("mapping", mapping, "one of " + ", ".join(MAPPINGS))
-    if shape not in WG_SHAPES:
-        raise ParameterError("wave_generator.shape", shape, "one of " + ", ".join(WG_SHAPES))
+    """Kinematics of ``design``; ``mapping`` / ``shape`` override the design's settings.
+
+    ``mapping`` is a :data:`~swgcad.params.MappingName` and ``shape`` a :data:`~swgcad.params.WgShape`;
+    they arrive as strings from files and flags, so an unknown one is a :class:`ParameterError`
+    naming it and the allowed ones (it is never read as another).
+    """
+    m = as_mapping(design.analysis.mapping if mapping is None else mapping)
+    sh = as_wg_shape(design.wave_generator.shape if shape is None else shape)
     r_m, u0 = design.r_m, design.u0
-    if shape == "cosine":
+    if sh == "cosine":
         curve = NeutralCurve.cosine(r_m, u0)
-    else:
+    elif sh == "elliptical":
         curve = _elliptical_cached(r_m, u0, design.gear.rim_mm / 2)
-    return Kinematics(curve, mapping, r_m, u0, design.gear.z_flex, design.gear.z_circ)
+    else:  # pragma: no cover - check_choice admits only WG_SHAPES
+        raise ParameterError("wave_generator.shape", sh, "one of " + ", ".join(map(repr, WG_SHAPES)))
+    return Kinematics(curve, m, r_m, u0, design.gear.z_flex, design.gear.z_circ)
 
 
 _ELL_CACHE: dict[tuple[float, float, float], NeutralCurve] = {}

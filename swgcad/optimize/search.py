@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,10 +18,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError, SwgcadError
+from ..geometry._frozen import freeze
 from ..params import Design
 
 __all__ = ["VARIABLES", "DesignSpace", "Objective", "Evaluation", "OptimizationResult", "optimize", "pareto_front",
-           "random_search"]  # fmt: skip
+           "ParetoFront", "random_search", "RandomSearchResult"]  # fmt: skip
 
 # name -> (section, field, default bounds around the paper case)
 VARIABLES: dict[str, tuple[str, str, tuple[float, float]]] = {
@@ -183,7 +184,10 @@ class OptimizationResult:
     history: list[dict[str, float]]
     n_evaluations: int
     elapsed_s: float
-    settings: dict[str, Any]
+    settings: Mapping[str, Any]
+
+    def __post_init__(self) -> None:
+        freeze(self)  # read-only arrays and settings: a result is a value
 
     @property
     def evaluations_per_s(self) -> float:
@@ -235,23 +239,58 @@ def optimize(objective: Objective, *, seed: int = 0, workers: int = 1, maxiter: 
     return OptimizationResult(np.asarray(res.x), design, ev, history, int(res.nfev), elapsed, settings)
 
 
-def random_search(objective: Objective, n: int, seed: int = 0) -> tuple[NDArray[np.float64], Evaluation, int]:
-    """Best of ``n`` uniform random candidates (a baseline for the tests): (x, evaluation, n feasible)."""
+@dataclass(frozen=True)
+class RandomSearchResult:
+    """The best feasible candidate of :func:`random_search` (``x`` and ``evaluation`` None if no
+    candidate was feasible) and how many of the ``n`` were feasible."""
+
+    x: NDArray[np.float64] | None
+    evaluation: Evaluation | None
+    n_feasible: int
+    n: int
+
+    def __post_init__(self) -> None:
+        freeze(self)
+
+
+def random_search(objective: Objective, n: int, seed: int = 0) -> RandomSearchResult:
+    """Best of ``n`` uniform random candidates (a baseline for the tests)."""
     rng = np.random.default_rng(seed)
     lo = np.array([b[0] for b in objective.space.bounds.values()])
     hi = np.array([b[1] for b in objective.space.bounds.values()])
-    best_x, best, nfeas = None, None, 0
+    best_x: NDArray[np.float64] | None = None
+    best: Evaluation | None = None
+    nfeas = 0
     for _ in range(n):
         x = lo + (hi - lo) * rng.random(len(lo))
         e = objective.evaluate(x)
         nfeas += e.feasible
         if e.feasible and (best is None or e.F < best.F):
             best_x, best = x, e
-    return best_x, best, nfeas
+    return RandomSearchResult(best_x, best, nfeas, n)
+
+
+@dataclass(frozen=True)
+class ParetoFront:
+    """The non-dominated feasible points of :func:`pareto_front`, ordered by J.
+
+    x : (P, V) design variables (columns in ``names``); J_um : (P,) backlash metric, µm;
+    h_e_mm : (P,) effective meshing height, mm; elapsed_s : wall time; settings : of the run.
+    """
+
+    x: NDArray[np.float64]
+    J_um: NDArray[np.float64]
+    h_e_mm: NDArray[np.float64]
+    names: tuple[str, ...]
+    elapsed_s: float
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freeze(self)
 
 
 def pareto_front(objective: Objective, *, seed: int = 0, pop_size: int = 32, n_gen: int = 20,
-                 progress: Callable[[dict[str, float]], None] | None = None) -> dict[str, Any]:  # fmt: skip
+                 progress: Callable[[dict[str, float]], None] | None = None) -> ParetoFront:  # fmt: skip
     """The (J, h_e) trade-off with pymoo's NSGA-II: minimise J, maximise h_e, constraints as in
     the weighted sum.  Returns the non-dominated feasible points."""
     from pymoo.algorithms.moo.nsga2 import NSGA2
@@ -285,6 +324,11 @@ def pareto_front(objective: Objective, *, seed: int = 0, pop_size: int = 32, n_g
     X = np.atleast_2d(res.X) if res.X is not None else np.empty((0, len(lo)))
     F = np.atleast_2d(res.F) if res.F is not None else np.empty((0, 2))
     order = np.argsort(F[:, 0]) if len(F) else np.array([], int)
-    return {"x": X[order], "J_um": F[order, 0], "h_e_mm": -F[order, 1], "names": space.names,
-            "elapsed_s": time.perf_counter() - t0, "settings": {"optimizer": "pymoo NSGA2", "seed": seed,
-            "pop_size": pop_size, "n_gen": n_gen}}  # fmt: skip
+    return ParetoFront(
+        X[order],
+        F[order, 0],
+        -F[order, 1],
+        tuple(space.names),
+        time.perf_counter() - t0,
+        {"optimizer": "pymoo NSGA2", "seed": seed, "pop_size": pop_size, "n_gen": n_gen},
+    )
