@@ -35,6 +35,7 @@ bench: $(STAMP_TEST)
 lint: $(STAMP_TEST)
 	$(VENV)/bin/ruff check swgcad tests
 	$(VENV)/bin/ruff format --check swgcad tests
+	$(VENV)/bin/mypy swgcad
 
 clean:
 	rm -rf $(VENV) out/*/ .pytest_cache .benchmarks
