@@ -83,21 +83,75 @@ def _prism_volume(solid, height: float) -> float:
     return ends[0][1] * height
 
 
-def test_solids_are_valid_and_volumes_match_the_2d_outlines(parts):
-    from swgcad.cad.parts import fs_outline, outline_area
+def test_volumes_are_exact_areas_of_the_outlines_times_the_face_width(parts):
+    """Each part is a prism whose end face has an area computed here from the design alone: the FS
+    ring as z1 pitches of the §3 tooth (flanks sampled densely, the lands as arcs about the centre)
+    less the bore r_m − t/2; the CS as its outer disc less z2 tooth spaces bounded by the conjugate
+    points; the WG cam as the neutral curve offset inward by t/2 + bearing (Steiner: A − L·d + πd²)
+    less the shaft.  The bounding boxes are the radii: FS tip, CS outer, cam major/minor axes."""
+    from scipy.integrate import quad
+
+    from swgcad.geometry.profile import flex_tooth
+    from swgcad.meshing.conjugate import solve
 
     d = parts.design
-    b = d.gear.face_width_mm
-    assert parts.fs.isValid() and parts.cs.isValid() and parts.wg.isValid()
-    bore = parts.report["fs_bore_diameter_mm"] / 2
-    fs_area = outline_area(fs_outline(d)) - math.pi * bore**2  # exact arcs and lines
-    assert parts.fs.Volume() == pytest.approx(fs_area * b, rel=1e-6)
-    # CS: the outline is fitted B-splines plus exact arcs and lines; its area by our own
-    # quadrature along the edges, against the solid as a prism of its end faces
-    outer, holes = parts.profiles["circular spline"]
-    cs_area = math.pi * (parts.report["cs_outer_diameter_mm"] / 2) ** 2 - _loop_area(holes[0])
+    g, tt = d.gear, d.tooth
+    m, z1, z2, b = g.module_mm, g.z_flex, g.z_circ, g.face_width_mm
+    h_a, t = tt.addendum * m, g.rim_coeff * m
+    r_m = m * z1 / 2 - (h_a + tt.clearance * m + t / 2)  # SPEC §1
+    u0 = d.wave_generator.deflection_coeff * m
+
+    def arc(R, th0, th1):  # ½∮(x dy − y dx) of an arc about the centre, clockwise angles th (SPEC §2)
+        return -0.5 * R * R * (th1 - th0)
+
+    def chain(P):  # the same along a polyline
+        return 0.5 * float(np.sum(P[:-1, 0] * P[1:, 1] - P[1:, 0] * P[:-1, 1]))
+
+    def theta(p):
+        return math.atan2(p[0], p[1])
+
+    # FS: one pitch from the tooth-space axis at +π/z1 round the tooth to −π/z1
+    tooth = flex_tooth(d)
+    xy, _ = tooth.points(np.linspace(0.0, tooth.length, 40001))  # right flank, tip A → root D, in S1
+    right = np.stack([xy[:, 0], r_m + xy[:, 1]], axis=1)[::-1]  # on the undeformed ring, D → A
+    left = right[::-1] * [-1, 1]
+    r_tip, r_root = math.hypot(*right[-1]), math.hypot(*right[0])
+    pitch = (arc(r_root, math.pi / z1, theta(right[0])) + chain(right) + arc(r_tip, theta(right[-1]), theta(left[0]))
+             + chain(left) + arc(r_root, theta(left[-1]), -math.pi / z1))  # fmt: skip
+    bore = r_m - t / 2
+    assert parts.report["fs_bore_diameter_mm"] == pytest.approx(2 * bore, abs=1e-9)
+    fs_area = z1 * abs(pitch) - math.pi * bore**2
+    assert _prism_volume(parts.fs, b) == pytest.approx(fs_area * b, rel=1e-9)
+    assert parts.fs.Volume() == pytest.approx(fs_area * b, rel=1e-9)
+    # CS: one tooth space, the conjugate flank (ordered by radius) and its mirror, tip and root lands
+    cs = solve(d)
+    F = cs.flank[np.argsort(np.hypot(cs.flank[:, 0], cs.flank[:, 1]))]
+    F = F * [np.sign(F[:, 0].mean()), 1]  # the flank on the +x side of tooth space 0
+    space = (arc(cs.r_tip, math.pi / z2, theta(F[0])) + chain(F) + arc(cs.r_root, theta(F[-1]), -theta(F[-1]))
+             + chain((F * [-1, 1])[::-1]) + arc(cs.r_tip, -theta(F[0]), -math.pi / z2))  # fmt: skip
+    r_out = 1.1 * m * z2 / 2 + 3 * m  # the default outer diameter 2·(1.1·r2 + 3m)
+    assert parts.report["cs_outer_diameter_mm"] == pytest.approx(2 * r_out, abs=1e-9)
+    cs_area = math.pi * r_out**2 - z2 * abs(space)
+    # the B-spline through the conjugate points adds < 0.5 µm × flank length per flank: 2e-8 measured
     assert _prism_volume(parts.cs, b) == pytest.approx(cs_area * b, rel=1e-6)
-    assert _prism_volume(parts.fs, b) == pytest.approx(fs_area * b, rel=1e-6)
+    # WG cam (cosine neutral curve r = r_m + u0·cos 2φ: area π r_m² + π u0²/2)
+    assert d.wave_generator.shape == "cosine"
+    length = quad(lambda f: math.hypot(r_m + u0 * math.cos(2 * f), 2 * u0 * math.sin(2 * f)), 0, 2 * math.pi,
+                  limit=200)[0]  # fmt: skip
+    off = t / 2 + parts.report["wg_bearing_mm"]
+    assert parts.report["wg_bearing_mm"] == pytest.approx(0.08 * r_m, rel=1e-9)
+    shaft = parts.report["wg_shaft_diameter_mm"] / 2
+    wg_area = math.pi * r_m**2 + math.pi * u0**2 / 2 - length * off + math.pi * off**2 - math.pi * shaft**2
+    assert _prism_volume(parts.wg, b) == pytest.approx(wg_area * b, rel=1e-8)
+    # bounding boxes: the tip circle through A, the CS outer circle, the cam's axes (major along Y)
+    fb, cb, wb = parts.fs.BoundingBox(), parts.cs.BoundingBox(), parts.wg.BoundingBox()
+    assert fb.xlen / 2 == pytest.approx(r_tip, abs=1e-6) and fb.ylen / 2 == pytest.approx(r_tip, abs=1e-6)
+    assert r_tip == pytest.approx(m * z1 / 2 + h_a, abs=1e-3)  # r1 + h_a, but through A at x_A > 0
+    assert cb.xlen / 2 == pytest.approx(r_out, abs=1e-6) and cb.ylen / 2 == pytest.approx(r_out, abs=1e-6)
+    assert wb.ylen / 2 == pytest.approx(r_m + u0 - off, abs=1e-6)
+    assert wb.xlen / 2 == pytest.approx(r_m - u0 - off, abs=1e-6)
+    for bb in (fb, cb, wb):
+        assert bb.zmin == pytest.approx(0.0, abs=1e-6) and bb.zmax == pytest.approx(b, abs=1e-6)
 
 
 def test_bounding_boxes_and_tooth_counts(parts):
@@ -114,25 +168,51 @@ def test_bounding_boxes_and_tooth_counts(parts):
         e for e in parts.profiles["flexspline"][0] if e.geomType() == "CIRCLE" and abs(e.radius() - t.tip_radius) < 1e-9
     ]
     assert len(fs_tips) == d.gear.z_flex
-    splines = [e for e in parts.profiles["circular spline"][1][0] if e.geomType() == "BSPLINE"]
+    splines = [e for e in parts.profiles["circular_spline"][1][0] if e.geomType() == "BSPLINE"]
     assert len(splines) == 2 * d.gear.z_circ
 
 
-def test_cs_bspline_within_half_a_micron_of_the_conjugate_points(parts):
-    from swgcad.meshing.conjugate import solve
-
-    cs = solve(parts.design)
-    assert parts.cs_fit_max_dev_mm <= 5e-4
-    # independently of OCC's projection: distance from each point to a dense sampling of the edge
-    e = parts.cs_flank_edge
-    ts = np.linspace(0, 1, 40001)
-    pts = np.array([(p.x, p.y) for p in e.positions(ts.tolist())])
+def test_cs_flanks_of_the_solid_pass_within_half_a_micron_of_the_conjugate_points(parts):
+    """Read back from the solid itself: the B-spline edges of its end face at z = 0 that bound
+    tooth space 0, sampled densely, against the conjugate points (right flank) and their mirror
+    (left flank), and the same space one pitch on and half a turn on (the pattern repeats); the
+    reported fit deviation is what this measures."""
     from scipy.spatial import cKDTree
 
-    dist, _ = cKDTree(pts).query(cs.flank)
-    spacing = np.max(np.linalg.norm(np.diff(pts, axis=0), axis=1))
-    assert dist.max() <= 5e-4 + spacing / 2
-    assert parts.report["cs_fit_max_dev_um"] == pytest.approx(parts.cs_fit_max_dev_mm * 1e3)
+    from swgcad.geometry.frames import rotate_cw
+    from swgcad.meshing.conjugate import solve
+
+    d = parts.design
+    z2 = d.gear.z_circ
+    cs = solve(d)
+    right = cs.flank * [np.sign(cs.flank[:, 0].mean()), 1]
+    left = right * [-1, 1]
+    bottom = [f for f in parts.cs.Faces() if f.BoundingBox().zmax < 1e-6]
+    assert len(bottom) == 1
+    splines = [e for e in bottom[0].Edges() if e.geomType() == "BSPLINE"]
+    assert len(splines) == 2 * z2
+
+    def space_of(e):  # the tooth space an edge bounds: its midpoint's angle in pitches, rounded
+        mid = e.positionAt(0.5)
+        k = round(math.atan2(mid.x, mid.y) * z2 / (2 * math.pi))
+        return k % z2
+
+    ts = np.linspace(0, 1, 10001).tolist()
+    worst = []
+    for k in (0, 1, z2 // 2):
+        edges = [e for e in splines if space_of(e) == k]
+        assert len(edges) == 2, k  # two flanks per tooth space
+        sampled = [np.array([(p.x, p.y) for p in e.positions(ts)]) for e in edges]
+        spacing = max(np.max(np.linalg.norm(np.diff(p, axis=0), axis=1)) for p in sampled)
+        tree = cKDTree(np.concatenate(sampled))
+        dist_r = tree.query(rotate_cw(right, 2 * math.pi * k / z2))[0]
+        dist_l = tree.query(rotate_cw(left, 2 * math.pi * k / z2))[0]
+        assert max(dist_r.max(), dist_l.max()) <= 5e-4 + spacing / 2, k
+        worst.append((dist_r.max(), spacing))
+    # the report's deviation (kernel projection) is what the dense sampling finds, to its spacing
+    dev = parts.report["cs_fit_max_dev_um"] * 1e-3
+    (found, spacing), *_ = worst
+    assert dev - 1e-7 <= found <= dev + spacing / 2 + 1e-7
 
 
 def test_step_reimports_with_the_same_volume(parts, exported):
