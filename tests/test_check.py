@@ -62,6 +62,7 @@ def test_cli_check_exit_codes(tmp_path, capsys):
     assert "Traceback" not in err and "readable" in err
 
 
+@pytest.mark.slow
 def test_3d_booleans_agree_with_the_2d_check():
     from swgcad.check.design import check_design_3d
 

@@ -53,6 +53,7 @@ def test_conjugate_command(tmp_path, capsys):
         assert (tmp_path / f).stat().st_size > 100, f
 
 
+@pytest.mark.slow
 def test_analyze_with_compare(tmp_path, capsys):
     assert main(["analyze", "--preset", "paper-initial", "--compare", "paper-optimized", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out

@@ -126,6 +126,7 @@ def _union_boundary_distance(design, cs, n_poses=6000, n_flank=1500):
     return np.linalg.norm(ap - u[..., None] * ab, axis=-1).min(1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper-initial", "paper-optimized"])
 def test_conjugate_points_lie_on_the_swept_region_boundary(solved, name):
     cs = solved[(name, "distributed")]

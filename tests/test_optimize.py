@@ -39,6 +39,7 @@ def test_invalid_candidates_are_penalised_never_nan(objective):
     assert e0.feasible and e0.F == pytest.approx(0.0, abs=1e-9)  # g2 = 0 and h_e = h_ref
 
 
+@pytest.mark.slow
 def test_same_seed_same_result(objective):
     a = optimize(objective, seed=3, maxiter=3, popsize=4)
     b = optimize(objective, seed=3, maxiter=3, popsize=4)

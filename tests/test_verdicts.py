@@ -204,6 +204,7 @@ def test_phi1_of_phi_converges_at_large_pose_counts():
 
 
 # --------------------------------------------------------------------------- agreement, random designs
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(
     kind=st.sampled_from(["envelope", "allowance+", "allowance-", "classical", "elliptical", "dca"]),
