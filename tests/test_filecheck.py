@@ -71,6 +71,7 @@ def _refusal(fs, cs, d, **kw) -> str:
     return msg
 
 
+@pytest.mark.slow
 @pytest.mark.cad
 def test_exported_files_pass_and_an_interfering_pose_is_caught(stls):
     from swgcad.meshing.cs import cs_curve
