@@ -78,6 +78,7 @@ def test_results_are_read_only():
     phi1 = np.linspace(-1, 1, 5)
     kinematics(d).angles(phi1)
     phi1[0] = 0.0
+    assert isinstance(chk.teeth, tuple) and all(isinstance(t, tuple) for t in chk.teeth)
     # settings stay a dict for JSON and for building a new one
     assert {**b.settings, "x": 1}["x"] == 1 and isinstance(b.settings, dict)
 

@@ -11,7 +11,7 @@ skipped tooth never overlaps.  Overlap volumes are areas × face width (the part
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -105,13 +105,14 @@ class CheckResult:
     psi: NDArray[np.float64]
     overlap_area_mm2: NDArray[np.float64]
     overlap_volume_mm3: NDArray[np.float64]
-    teeth: list[list[int]]
+    teeth: Sequence[Sequence[int]]
     min_clearance_mm: NDArray[np.float64]
     n_checked: int
     settings: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         freeze(self)  # read-only arrays and settings: a result is a value
+        object.__setattr__(self, "teeth", tuple(tuple(int(k) for k in t) for t in self.teeth))
 
     @property
     def interferes(self) -> bool:
