@@ -115,3 +115,20 @@ def test_arc_sweep_ccw_and_cw():
     # vectorised over arcs
     s = frames.arc_sweep(np.zeros((2, 2)), [[1, 0], [0, 1]], [[1, 1], [1, 1]], [[0, 1], [1, 0]])
     np.testing.assert_allclose(s, [math.pi / 2, -math.pi / 2], atol=1e-15)
+
+
+def test_place_on_ring_hand_values_and_ring_order():
+    from swgcad.geometry.profile import flex_tooth, place_on_ring
+    from swgcad.params import preset
+
+    # the tooth-frame origin goes to radius r at angle a clockwise from +Y; its +x1 (the tangent)
+    # turns with it: at a quarter turn +x1 points along −Y
+    out = place_on_ring(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]), math.pi / 2, 10.0)
+    np.testing.assert_allclose(out, [[10.0, 0.0], [10.0, -1.0], [11.0, 0.0]], atol=1e-14)
+    # tooth j of the ring sits at −2πj/z (SPEC §2: counter-clockwise in the clockwise measure)
+    t = flex_tooth(preset("paper-initial"))
+    one = t.outline_points(20, 4)
+    ring = t.ring_points(20, 4).reshape(t.z, len(one), 2)
+    centre = frames.polar_angle(ring.mean(axis=1))
+    turn = centre - centre[0] + 2 * math.pi * np.arange(t.z) / t.z
+    np.testing.assert_allclose(np.angle(np.exp(1j * turn)), 0.0, atol=1e-12)
