@@ -564,14 +564,15 @@ def cmd_check(args: argparse.Namespace) -> int:
         res = check_design(design, n_psi=args.n_psi, cs=cs)
         st = {"design": design.name, "cs_definition": cs.settings.get("cs_definition"), "n_psi": args.n_psi}
         save_figure(plot_check(res, st), out / "check", ("png", "svg"))
-        q, patch, k, psi_deg, overlap = worst_tooth_pose(design, res, cs)
-        save_figure(plot_worst(q, patch, k, psi_deg, st, overlap), out / "check_worst", ("png", "svg"))
+        wp = worst_tooth_pose(design, res, cs)
+        save_figure(plot_worst(wp.tooth_polygon, wp.patch, wp.tooth, wp.psi_deg, st, wp.overlap), out / "check_worst",
+                    ("png", "svg"))  # fmt: skip
         from dataclasses import replace
 
         from .check.design import overlap_depth
         from .tolerances import tolerances
 
-        depth_um = overlap_depth(q, patch, tol_mm=tolerances(design).depth_mm) * 1e3
+        depth_um = overlap_depth(wp.tooth_polygon, wp.patch, tol_mm=tolerances(design).depth_mm) * 1e3
         res = replace(res, settings={**res.settings, "worst_tooth_boolean_depth_um": depth_um})
     w = res.worst()
     verdict = "INTERFERENCE" if res.interferes else "no interference"

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from ..analysis.backlash import check_count, engagement_window, tooth_angles
 from ..analysis.clearance import tooth_clearance
-from ..geometry._frozen import freeze
+from ..geometry._frozen import freeze, readonly
 from ..geometry.frames import polar_point, rotate_cw
 from ..geometry.profile import flex_tooth, sample_segment
 from ..meshing.cs import CsCurve, cs_curve
@@ -31,6 +31,7 @@ from ..tolerances import AREA_TOL_M2, CLEAR_TOL_M, PAPER_MODULE_MM, tolerances
 __all__ = [
     "CheckResult",
     "WorstAngle",
+    "WorstPose",
     "check_design",
     "check_design_3d",
     "check_coning",
@@ -120,11 +121,16 @@ class CheckResult:
         deep = tol is not None and bool(np.any(self.min_clearance_mm < -tol))
         return any(self.teeth) or deep
 
-    def worst(self) -> WorstAngle:
-        """The WG angle of the largest overlap (or, with none, of the smallest clearance)."""
+    def worst_index(self) -> int:
+        """Index into ``psi`` of the largest overlap (or, with none, of the smallest clearance)."""
         i = int(np.argmax(self.overlap_area_mm2))
         if not self.overlap_area_mm2[i] > 0 and np.all(np.isfinite(self.min_clearance_mm)):
             i = int(np.argmin(self.min_clearance_mm))
+        return i
+
+    def worst(self) -> WorstAngle:
+        """The WG angle of the largest overlap (or, with none, of the smallest clearance)."""
+        i = self.worst_index()
         return WorstAngle(math.degrees(self.psi[i]), float(self.overlap_area_mm2[i]),
                           float(self.overlap_volume_mm3[i]), tuple(self.teeth[i]),
                           float(self.min_clearance_mm[i] * 1e3), float(max(0.0, -self.min_clearance_mm[i]) * 1e3))  # fmt: skip
@@ -221,12 +227,30 @@ def overlap_depth(tooth_poly: NDArray[np.float64], patch: NDArray[np.float64], t
     return max(_erosion_depth(t, c, tol_mm), _erosion_depth(c, t, tol_mm))
 
 
-def worst_tooth_pose(design: Design, result: CheckResult, cs: CsCurve | None = None):
-    """(tooth polygon posed at the worst angle and tooth, the local CS patch) for a picture."""
+@dataclass(frozen=True)
+class WorstPose:
+    """The worst tooth posed at the worst WG angle of a :class:`CheckResult`, for a picture and the
+    boolean depth: ``tooth_polygon`` (M, 2) and the local CS ``patch`` (K, 2) in S2, mm; the tooth
+    index, the WG angle (deg) and the polygons (each (P, 2), mm) of their overlap."""
+
+    tooth_polygon: NDArray[np.float64]
+    patch: NDArray[np.float64]
+    tooth: int
+    psi_deg: float
+    overlap: tuple[NDArray[np.float64], ...]
+
+    def __post_init__(self) -> None:
+        freeze(self)
+        object.__setattr__(self, "overlap", tuple(readonly(p) for p in self.overlap))
+
+
+def worst_tooth_pose(design: Design, result: CheckResult, cs: CsCurve | None = None) -> WorstPose:
+    """The tooth at the worst angle of ``result`` (the first tooth involved there, else the one
+    nearest the WG major axis), posed, with the local CS patch."""
     cs = cs_curve(design) if cs is None else cs
     kin = kinematics(design)
     w = result.worst()
-    i = int(np.argmax(result.overlap_area_mm2))
+    i = result.worst_index()  # the angle worst() reports, so its teeth are the ones posed here
     phi = tooth_angles(kin.z1, kin.z2, result.psi[i : i + 1])[0]
     k = w.teeth[0] if w.teeth else int(np.argmin(np.abs(phi)))
     q = kin.transform(kin.phi1_of_phi(np.array(phi[k])), tooth_polygon(design))
@@ -236,8 +260,8 @@ def worst_tooth_pose(design: Design, result: CheckResult, cs: CsCurve | None = N
     inter = mf.CrossSection([q * _SCALE], mf.FillRule.Positive) ^ mf.CrossSection(
         [patch * _SCALE], mf.FillRule.Positive
     )
-    overlap = [np.asarray(p) / _SCALE for p in inter.to_polygons()]
-    return q, patch, k, math.degrees(result.psi[i]), overlap
+    overlap = tuple(np.asarray(p) / _SCALE for p in inter.to_polygons())
+    return WorstPose(q, patch, int(k), math.degrees(result.psi[i]), overlap)
 
 
 AREA_TOL_3D_M2 = 2.45e-4
