@@ -28,21 +28,20 @@ design = swgcad.Design(
                        profile_angle_deg=profile_angle_deg),  # fmt: skip
     wave_generator=swgcad.WaveGenerator(deflection_coeff=deflection_coeff),
 )
-shapes = swgcad.build(design, variant=variant).to_build123d()  # {"fs", "cs", "wg"} build123d shapes
-names = {"fs": "flexspline", "cs": "circular_spline", "wg": "wave_generator"}
-colours = {"fs": (51, 115, 204), "cs": (140, 145, 153), "wg": (230, 140, 38)}
+shapes = swgcad.build(design, variant=variant).to_build123d()  # build123d shapes by part name
+colours = {"flexspline": (51, 115, 204), "circular_spline": (140, 145, 153), "wave_generator": (230, 140, 38)}
 
 if "show_object" in globals():  # cqgi / CQ-editor
     for key, shape in shapes.items():
-        show_object(shape, name=names[key], options={"color": colours[key]})  # noqa: F821
+        show_object(shape, name=key, options={"color": colours[key]})  # noqa: F821
 else:
     try:
         from ocp_vscode import show
 
-        show(*shapes.values(), names=[names[k] for k in shapes])
+        show(*shapes.values(), names=list(shapes))
     except ImportError:
         import build123d as bd
 
         Path(out_dir).mkdir(parents=True, exist_ok=True)
         for key, shape in shapes.items():
-            bd.export_step(shape, str(Path(out_dir) / f"{names[key]}.step"))
+            bd.export_step(shape, str(Path(out_dir) / f"{key}.step"))

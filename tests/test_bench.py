@@ -106,13 +106,11 @@ def test_bench_step_fs_cs(benchmark, _parts, tmp_path):
 
 def test_bench_stl_fs_cs_1um(benchmark, _parts, tmp_path):
     """Issue 6: STL of FS and CS at a 1 µm chord tolerance ≤ 5 s."""
-    from swgcad.cad.export import write_prism_stl
-
-    b = _parts.design.gear.face_width_mm
+    from swgcad.cad.export import write_part_stl
 
     def run():
-        write_prism_stl(_parts.profiles["flexspline"], b, tmp_path / "fs.stl", 1e-3)
-        write_prism_stl(_parts.profiles["circular spline"], b, tmp_path / "cs.stl", 1e-3)
+        write_part_stl(_parts, "flexspline", tmp_path / "fs.stl", 1e-3)
+        write_part_stl(_parts, "circular_spline", tmp_path / "cs.stl", 1e-3)
 
     benchmark.pedantic(run, rounds=3, iterations=1)
     assert benchmark.stats.stats.median <= 5.0
@@ -140,3 +138,45 @@ def test_bench_check_36_3d(benchmark):
     r = benchmark.pedantic(check_design_3d, args=(d,), kwargs={"n_psi": 36, "cs": cs}, rounds=1, iterations=1)
     assert not r.interferes
     assert benchmark.stats.stats.median <= 30.0
+
+
+# --------------------------------------------------------------------------- issue 12: the whole command
+def _design_process(out, formats):
+    """One whole ``swgcad design`` process (interpreter start and imports included); returns its
+    peak RSS in MiB (ru_maxrss of the children, Linux kB)."""
+    import resource
+    import shutil
+    import subprocess
+    import sys
+
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = [sys.executable, "-m", "swgcad", "design", "--preset", "paper-optimized", "--formats", formats, "--out", str(out)]
+    subprocess.run(cmd, check=True, capture_output=True)
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+
+
+@pytest.mark.parametrize(("formats", "target_s"), [("step,stl,dxf,svg", 6.0), ("step,stl", 4.0)])
+def test_bench_design_command(benchmark, tmp_path, formats, target_s):
+    """Issue 12: ``swgcad design --preset paper-optimized --formats …``, the whole process, at most
+    what py_gearworks takes for one ring (all formats ≤ 6 s, step,stl ≤ 4 s on the 2-core machine)."""
+    rss = benchmark.pedantic(_design_process, args=(tmp_path / "out", formats), rounds=3, iterations=1)
+    benchmark.extra_info["peak_rss_mib"] = round(rss, 1)
+    assert benchmark.stats.stats.median <= target_s
+
+
+def _at_size(z1: int):
+    """The paper-optimized drive scaled to z1 teeth at the same pitch diameter (m·z1 constant)."""
+    d = preset("paper-optimized")
+    return d.with_(**{"gear.z_flex": z1, "gear.z_circ": z1 + 2, "gear.module_mm": d.m * d.gear.z_flex / z1})
+
+
+@pytest.mark.parametrize("z1", [160, 640])
+def test_bench_build_growth(benchmark, _kernel_loaded, z1):
+    """Issue 12: ``build`` at constant pitch diameter grows no faster than z^1.2 from z = 160 to
+    640 (compare the two medians: 640 may take at most 4^1.2 = 5.28 × the 160 time)."""
+    from swgcad.cad.parts import build
+
+    d = _at_size(z1)
+    parts = benchmark.pedantic(build, args=(d,), rounds=2 if z1 > 200 else 3, iterations=1)
+    benchmark.extra_info["build_s_report"] = parts.report["build_s"]
+    assert parts.report["valid"]

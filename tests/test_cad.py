@@ -302,22 +302,19 @@ def test_dxf_rereads_as_one_closed_outline_per_ring(parts, exported):
 
 def test_to_build123d_view(parts):
     v = parts.to_build123d()
-    assert v["fs"].volume == pytest.approx(parts.fs.Volume(), rel=1e-12)
-    assert v["cs"].is_valid
+    assert set(v) == {"flexspline", "circular_spline", "wave_generator"}
+    assert v["flexspline"].volume == pytest.approx(parts.fs.Volume(), rel=1e-12)
+    assert v["circular_spline"].is_valid
 
 
 def test_kernel_failure_is_a_cad_build_error():
-    import cadquery as cq
-
-    from swgcad.cad.parts import _extrude
+    from swgcad.cad import occ
     from swgcad.errors import CadBuildError
+    from swgcad.geometry.profile import Line
 
-    open_edges = [
-        cq.Edge.makeLine(cq.Vector(0, 0, 0), cq.Vector(1, 0, 0)),
-        cq.Edge.makeLine(cq.Vector(1, 0, 0), cq.Vector(1, 1, 0)),
-    ]
-    with pytest.raises(CadBuildError, match="try"):
-        _extrude(open_edges, [], 1.0, "test part")
+    segs = [Line((0.0, 0.0), (1.0, 0.0)), Line((1.0, 0.0), (1.0, 1.0))]  # open: it never returns to (0, 0)
+    with pytest.raises(CadBuildError, match="test part: edge 1 .*check the outline for gaps"):
+        occ.closed_wire([occ.segment_curve(s) for s in segs], np.array([s.start for s in segs]), what="test part")
 
 
 def test_bad_dimensions_are_parameter_errors():
@@ -385,9 +382,18 @@ def test_cup_variant_and_bolt_holes():
     assert bb.zlen == pytest.approx(L, abs=1e-6)
     # twelve bolt holes through the CS: its volume drops by 12 cylinders
     plain = build(d)
-    from swgcad.cad.parts import prism_volume
 
-    drop = prism_volume(plain.cs, b) - prism_volume(p.cs, b)
+    def end_face_area(solid):  # the bottom face integrated by the kernel, independent of the report
+        from OCP.BRepGProp import BRepGProp
+        from OCP.GProp import GProp_GProps
+
+        f = [f for f in solid.Faces() if f.geomType() == "PLANE" and abs(f.Center().z) < 1e-9][0]
+        g = GProp_GProps()
+        BRepGProp.SurfaceProperties_s(f.wrapped, g, 1e-10, False)
+        return g.Mass()
+
+    drop = (end_face_area(plain.cs) - end_face_area(p.cs)) * b
+    assert p.report["cs_volume_mm3"] == pytest.approx(end_face_area(p.cs) * b, rel=1e-9)
     assert drop == pytest.approx(12 * math.pi * 1.25**2 * b, rel=1e-6)
     with pytest.raises(ParameterError, match="bolt_holes"):
         build(d, bolt_holes=(12, 2.5, 58.0))  # would cut the teeth

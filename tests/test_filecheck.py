@@ -16,15 +16,14 @@ from swgcad.params import preset
 
 @pytest.fixture(scope="module")
 def stls(tmp_path_factory):
-    from swgcad.cad.export import write_prism_stl
+    from swgcad.cad.export import write_part_stl
     from swgcad.cad.parts import build
 
     d = preset("paper-optimized")
     p = build(d)
     out = tmp_path_factory.mktemp("stl")
-    b = d.gear.face_width_mm
-    write_prism_stl(p.profiles["flexspline"], b, out / "fs.stl", 1e-3)
-    write_prism_stl(p.profiles["circular spline"], b, out / "cs.stl", 1e-3)
+    write_part_stl(p, "flexspline", out / "fs.stl", 1e-3)
+    write_part_stl(p, "circular_spline", out / "cs.stl", 1e-3)
     return d, out
 
 

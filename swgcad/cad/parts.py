@@ -1,9 +1,11 @@
-"""Solids of the drive (issue 6): the flexspline as manufactured (exact DCA arcs and lines), the
-circular spline (per-flank B-splines fitted to the conjugate points, deviation measured), the
-wave-generator cam, and an assembly with the flexspline deformed at a WG angle.
+"""Solids of the drive (issue 6, rebuilt on OCP in issue 12): the flexspline as manufactured
+(exact DCA arcs and lines), the circular spline (per-flank B-splines fitted to the conjugate
+points, deviation measured), the wave-generator cam, and the flexspline deformed at a WG angle.
 
-Kernel code lives here only.  Every solid is checked with ``isValid()``; a kernel failure is a
-:class:`~swgcad.errors.CadBuildError` that says what failed and what to try.
+The kernel is driven through OCP directly, so the command line never loads cadquery; the
+cadquery and build123d views of the same shapes are there for scripts (``Parts.flexspline``,
+``Parts.to_build123d``).  Every distinct solid is checked once with OCC's full ``BRepCheck``; a
+kernel failure is a :class:`~swgcad.errors.CadBuildError` that says what failed and what to try.
 """
 
 from __future__ import annotations
@@ -18,277 +20,218 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._fork import Forked
 from ..errors import CadBuildError, ParameterError
-from ..geometry.profile import Arc, Line, Segment, flex_tooth, place_on_ring
+from ..geometry.frames import polar_point, rotate_cw
+from ..geometry.outline import fs_ring_segments, outline_area, sample_loop, signed_area
+from ..meshing.deformed import cam_outline_points, deformed_fs_outline
 from ..params import Design, real_number
+from . import occ
+from .csring import CS_FIT_TOL_MM, CsPitch, cs_pitch, flank_deviation
+from .cup import CUP_DEFAULTS, cup_flexspline
 
-__all__ = ["Parts", "build", "fs_outline", "outline_area", "CS_FIT_TOL_MM"]
+__all__ = ["Parts", "build", "fs_outline", "outline_area", "CS_FIT_TOL_MM", "PART_NAMES", "PART_COLOURS"]
 
-CS_FIT_TOL_MM = 1e-4
-"""Tolerance asked of the CS flank B-spline approximation (0.1 µm); the deviation is measured."""
+PART_NAMES = ("flexspline", "circular_spline", "wave_generator")
+"""The one spelling of the three parts: file names, assembly names, dict keys, report labels."""
+PART_COLOURS = {"circular_spline": (0.55, 0.57, 0.60), "flexspline": (0.20, 0.45, 0.80),
+                "wave_generator": (0.90, 0.55, 0.15)}  # fmt: skip
 
-
-def _cq():
-    import cadquery as cq
-
-    return cq
-
-
-# --------------------------------------------------------------------------- 2-D outlines
-def _rot(p, angle: float) -> tuple[float, float]:
-    """Rotate a point by ``angle`` clockwise (SPEC §2 convention) about the gear centre."""
-    c, s = math.cos(angle), math.sin(angle)
-    return (p[0] * c + p[1] * s, -p[0] * s + p[1] * c)
+fs_outline = fs_ring_segments  # the undeformed flexspline outline (kept under its old name)
 
 
-def fs_outline(design: Design) -> list[Segment]:
-    """The undeformed flexspline outline: z1 teeth of exact arcs and lines, CCW, in the gear frame."""
-    tooth = flex_tooth(design)
-    one = tooth.outline()
-    out: list[Segment] = []
-    for j in range(tooth.z):
-        a = -2 * math.pi * j / tooth.z
-
-        def P(p, a=a):
-            q = place_on_ring(np.asarray([p]), a, tooth.r_m)[0]
-            return (float(q[0]), float(q[1]))
-
-        for seg in one:
-            if isinstance(seg, Line):
-                out.append(Line(P(seg.start), P(seg.end), seg.label))
-            else:
-                out.append(Arc(P(seg.center), seg.radius, P(seg.start), P(seg.mid), P(seg.end), seg.label))
-    return out
+def _circle_points(r: float, chord_mm: float, center=(0.0, 0.0), clockwise: bool = False) -> NDArray[np.float64]:
+    n = max(8, math.ceil(math.pi / math.acos(max(-1.0, 1.0 - chord_mm / r)))) if chord_mm < r else 8
+    a = 2 * math.pi * np.arange(n) / n
+    pts = np.asarray(center) + r * np.stack([np.cos(a), np.sin(a)], axis=1)
+    return pts[::-1] if clockwise else pts
 
 
-def _arc_term(seg: Arc) -> float:
-    """Green's-theorem area term ½∮(x dy − y dx) of an arc: chord term plus circular segment."""
-    (x0, y0), (x1, y1) = seg.start, seg.end
-    cx, cy = seg.center
-    a0 = math.atan2(y0 - cy, x0 - cx)
-    am = math.atan2(seg.mid[1] - cy, seg.mid[0] - cx)
-    a1 = math.atan2(y1 - cy, x1 - cx)
-    d1 = (am - a0) % (2 * math.pi)
-    d2 = (a1 - a0) % (2 * math.pi)
-    sweep = d2 if d1 <= d2 else d2 - 2 * math.pi  # CCW positive
-    return 0.5 * (x0 * y1 - x1 * y0) + 0.5 * seg.radius**2 * (sweep - math.sin(sweep))
+def _circle_wire(r: float, center=(0.0, 0.0), clockwise: bool = True):
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire
+
+    w = BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(occ.circle_curve(r, center)).Edge()).Wire()
+    return occ.reversed_wire(w) if clockwise else w
 
 
-def outline_area(segs: list[Segment]) -> float:
-    """Exact signed area (mm², CCW positive) enclosed by closed arcs and lines."""
-    total = 0.0
-    for s in segs:
-        if isinstance(s, Line):
-            total += 0.5 * (s.start[0] * s.end[1] - s.end[0] * s.start[1])
-        else:
-            total += _arc_term(s)
-    return total
+def _curve_wire(curve, clockwise_now: bool, want_clockwise: bool):
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire
+
+    w = BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(curve).Edge()).Wire()
+    return occ.reversed_wire(w) if clockwise_now != want_clockwise else w
 
 
-def _edges(segs: list[Segment], z0: float = 0.0):
-    cq = _cq()
-    V = cq.Vector
-    edges = []
-    for s in segs:
-        if isinstance(s, Line):
-            edges.append(cq.Edge.makeLine(V(*s.start, z0), V(*s.end, z0)))
-        else:
-            edges.append(cq.Edge.makeThreePointArc(V(*s.start, z0), V(*s.mid, z0), V(*s.end, z0)))
-    return edges
+def _segments_wire(segs, what: str):
+    """A counter-clockwise wire of exact arcs and lines (reversed if the outline runs clockwise)."""
+    w = occ.closed_wire([occ.segment_curve(s) for s in segs], np.array([s.start for s in segs]), what=what)
+    return w if outline_area(segs) > 0 else occ.reversed_wire(w)
 
 
-def _check(solid, what: str):
-    if not solid.isValid():
-        raise CadBuildError(f"{what}: the kernel built an invalid solid; try a coarser sampling or other dimensions")
+def _solid(outer, holes, height: float, what: str, check: bool = True):
+    """Face, prism and (unless the caller does it) the one validity check of a part."""
+    try:
+        face = occ.planar_face(outer, holes, what)
+        solid = occ.prism(face, height)
+    except CadBuildError:
+        raise
+    except Exception as err:  # OCC raises a variety of Standard_Failure subclasses
+        raise CadBuildError(f"{what}: the kernel failed ({type(err).__name__}: {err}); check the outline for gaps") from err
+    if check:
+        occ.check_valid(solid, what)
     return solid
 
 
-def _extrude(outer_edges, inner_edges_list, height: float, what: str, keep: dict | None = None):
-    if keep is not None:
-        keep[what] = (outer_edges, inner_edges_list)
-    cq = _cq()
-    try:
-        outer = cq.Wire.assembleEdges(outer_edges)
-        inner = [cq.Wire.assembleEdges(e) for e in inner_edges_list]
-        solid = cq.Solid.extrudeLinear(outer, inner, cq.Vector(0, 0, height))
-    except Exception as err:  # OCC raises a variety of Standard_Failure subclasses
-        raise CadBuildError(
-            f"{what}: the kernel failed ({type(err).__name__}: {err}); check the outline for gaps"
-        ) from err
-    return _check(solid, what)
-
-
-CUP_DEFAULTS = {"length_factor": 0.8, "wall_factor": 0.8, "diaphragm_factor": 1.5, "boss_factor": 0.3,
-                "boss_bore_factor": 0.5, "boss_height_factor": 4.0}  # fmt: skip
-"""Cup flexspline proportions: length = 0.8·bore diameter; wall = 0.8·t; diaphragm = 1.5·wall;
-boss radius = 0.3·bore radius with a bore of half of it and a height of 4 diaphragms."""
-
-
-def _cup(design: Design, ring, bore: float, cup: dict[str, float]):
-    """Toothed ring on the open end of a thin wall, closed by a diaphragm with a boss."""
-    cq = _cq()
-    c = {**CUP_DEFAULTS, **cup}
-    t = design.gear.rim_mm
-    b = design.gear.face_width_mm
-    L = c["length_factor"] * 2 * bore
-    wall = c["wall_factor"] * t
-    td = c["diaphragm_factor"] * wall
-    r_boss = c["boss_factor"] * bore
-    r_bb = c["boss_bore_factor"] * r_boss
-    h_boss = c["boss_height_factor"] * td
-    if not (0 < wall <= t and L > b + td and 0 < r_bb < r_boss < bore and h_boss < L - b):
-        raise ParameterError("cup", c, "a wall no thicker than the rim, a length above face width + diaphragm, "
-                             "and 0 < boss bore < boss < FS bore")  # fmt: skip
-    # (r, z) profile of wall + diaphragm + boss, the open end at z = L, revolved about Z
-    pts = [(r_bb, 0.0), (bore + wall, 0.0), (bore + wall, L - b + 0.5 * b), (bore, L - b + 0.5 * b), (bore, td),
-           (r_boss, td), (r_boss, h_boss), (r_bb, h_boss)]  # fmt: skip
-    try:
-        body = cq.Workplane("XZ").polyline(pts).close().revolve(360, (0, 0, 0), (0, 1, 0)).val()
-        rim = ring.translate(cq.Vector(0, 0, L - b))
-        solid = rim.fuse(body).clean()
-    except Exception as err:
-        raise CadBuildError(
-            f"cup flexspline: the kernel failed ({type(err).__name__}); try other cup proportions"
-        ) from err
-    if len(solid.Solids()) != 1:
-        raise CadBuildError("cup flexspline: rim and body did not fuse into one solid; try a thicker wall")
-    solid = solid.Solids()[0]
-    _check(solid, "cup flexspline")
-    return solid, {"cup_length_mm": L, "cup_wall_mm": wall, "cup_diaphragm_mm": td, "cup_boss_diameter_mm": 2 * r_boss,
-                   "cup_boss_bore_mm": 2 * r_bb, "cup_boss_height_mm": h_boss}  # fmt: skip
-
-
-def prism_volume(solid, height: float) -> float:
-    """Volume (mm³) of an extruded part: end-face area × height, the area integrated to 1e-10.
-
-    cadquery's ``Volume()`` uses OCC's default integration, which is off by ~4e-4 on the CS
-    (B-spline side faces); the planar end faces integrate exactly.
-    """
-    from OCP.BRepGProp import BRepGProp
-    from OCP.GProp import GProp_GProps
-
-    for f in solid.Faces():
-        if f.BoundingBox().zlen < 1e-3:
-            g = GProp_GProps()
-            BRepGProp.SurfaceProperties_s(f.wrapped, g, 1e-10, False)
-            return g.Mass() * height
-    raise CadBuildError("volume: the part has no planar end face; it is not an extrusion")
-
-
-def _circle_edges(r: float):
-    cq = _cq()
-    return [cq.Edge.makeCircle(r, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1))]
-
-
-# --------------------------------------------------------------------------- the parts
-@dataclass
+@dataclass(eq=False)
 class Parts:
-    """The solids of one design (cadquery ``Solid`` objects) and what was measured building them.
+    """The solids of one design and what was measured building them.
 
-    fs, cs, wg : flexspline (undeformed), circular spline, wave-generator cam
+    shapes : ``PART_NAMES`` → OCP ``TopoDS_Shape`` (the flexspline undeformed)
+    conjugate : the one conjugate solve (:class:`~swgcad.meshing.conjugate.CircularSpline`) every
+        export of this design uses
     cs_fit_max_dev_mm : largest distance of a computed conjugate point from the CS B-spline
     report : dimensions, areas, volumes, timings
+
+    ``flexspline``, ``circular_spline`` and ``wave_generator`` (``fs``, ``cs``, ``wg`` for short)
+    are the cadquery views of the shapes, for scripts; the command line never asks for them.
     """
 
     design: Design
-    fs: Any
-    cs: Any
-    wg: Any
-    cs_flank_edge: Any
+    conjugate: Any
+    shapes: dict[str, Any]
+    cs_ring: CsPitch
+    cam: Any
+    fs_segments: list
     cs_fit_max_dev_mm: float
     report: dict[str, Any] = field(default_factory=dict)
-    profiles: dict[str, tuple[list, list[list]]] = field(default_factory=dict)  # part -> (outer edges, holes)
+    _deformed: dict[float, Any] = field(default_factory=dict, repr=False)
+
+    # ---- cadquery / build123d views (scripts, CQ-editor)
+    def _cq(self, name: str):
+        import cadquery as cq
+
+        return cq.Solid(self.shapes[name])
+
+    @property
+    def flexspline(self):
+        return self._cq("flexspline")
+
+    @property
+    def circular_spline(self):
+        return self._cq("circular_spline")
+
+    @property
+    def wave_generator(self):
+        return self._cq("wave_generator")
+
+    fs = flexspline
+    cs = circular_spline
+    wg = wave_generator
+
+    @property
+    def cs_flank_edge(self):
+        """The fitted right CS flank as a cadquery Edge."""
+        import cadquery as cq
+        from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+
+        return cq.Edge(BRepBuilderAPI_MakeEdge(self.cs_ring.flank).Edge())
+
+    @property
+    def profiles(self) -> dict[str, tuple[list, list[list]]]:
+        """Per part (outer edges, [hole edges]) as cadquery Edges, from the bottom face of the solid."""
+        import cadquery as cq
+
+        out = {}
+        for name in PART_NAMES:
+            if self.report.get("fs_variant") == "cup" and name == "flexspline":
+                continue
+            bottom = [f for f in cq.Solid(self.shapes[name]).Faces() if f.geomType() == "PLANE" and abs(f.Center().z) < 1e-9][0]
+            out[name] = (bottom.outerWire().Edges(), [w.Edges() for w in bottom.innerWires()])
+        return out
 
     def to_build123d(self) -> dict[str, Any]:
-        """The same solids as build123d shapes (one OCP under both)."""
+        """The same solids as build123d shapes (one OCP under both), keyed by ``PART_NAMES``."""
         from .interop import to_build123d
 
-        return {"fs": to_build123d(self.fs), "cs": to_build123d(self.cs), "wg": to_build123d(self.wg)}
+        return {name: to_build123d(self._cq(name)) for name in PART_NAMES}
+
+    # ---- the drive at a WG angle
+    def deformed_shape(self, psi_deg: float = 0.0):
+        """The flexspline deformed at WG angle ψ (deg), an OCP shape built (and checked) once per ψ."""
+        psi_deg = real_number(psi_deg, "psi_deg", -360.0, 360.0)
+        if psi_deg not in self._deformed:
+            from .deformed import deformed_solid
+
+            self._deformed[psi_deg] = deformed_solid(self.design, deformed_fs_outline(self.design, math.radians(psi_deg)))
+        return self._deformed[psi_deg]
 
     def deformed_fs(self, psi_deg: float = 0.0):
-        """The flexspline deformed at WG angle ψ (deg): teeth posed by the kinematics, the bore
-        following the neutral curve (a cadquery Solid, for pictures and checks)."""
-        from .deformed import deformed_fs
+        """The flexspline deformed at WG angle ψ (deg) as a cadquery Solid: teeth posed by the
+        kinematics, the bore following the neutral curve (for pictures and checks)."""
+        import cadquery as cq
 
-        return deformed_fs(self.design, math.radians(psi_deg))
+        return cq.Solid(self.deformed_shape(psi_deg))
+
+    def wg_shape_at(self, psi_deg: float = 0.0):
+        """The wave-generator cam turned to WG angle ψ (deg), an OCP shape (shares the geometry)."""
+        from OCP.gp import gp_Ax1, gp_Dir, gp_Pnt, gp_Trsf
+        from OCP.TopLoc import TopLoc_Location
+
+        t = gp_Trsf()
+        t.SetRotation(gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), -math.radians(psi_deg))
+        return self.shapes["wave_generator"].Moved(TopLoc_Location(t))
 
     def wg_at(self, psi_deg: float = 0.0):
-        """The wave-generator cam turned to WG angle ψ (deg)."""
-        cq = _cq()
-        return self.wg.rotate(cq.Vector(0, 0, 0), cq.Vector(0, 0, 1), -psi_deg)
+        """The wave-generator cam turned to WG angle ψ (deg), a cadquery Solid."""
+        import cadquery as cq
+
+        return cq.Solid(self.wg_shape_at(psi_deg))
 
     def assembly(self, psi_deg: float = 0.0):
-        """CS, the flexspline deformed at WG angle ψ, and the WG turned to ψ, named and coloured."""
-        cq = _cq()
-        fsd = self.deformed_fs(psi_deg)
-        wg = self.wg_at(psi_deg)
+        """CS, the flexspline deformed at WG angle ψ, and the WG turned to ψ, named and coloured
+        (a cadquery Assembly, for scripts; the STEP writer uses the shapes directly)."""
+        import cadquery as cq
+
         a = cq.Assembly(name=f"{self.design.name}")
-        a.add(self.cs, name="circular_spline", color=cq.Color(0.55, 0.57, 0.60))
-        a.add(fsd, name="flexspline", color=cq.Color(0.20, 0.45, 0.80))
-        a.add(wg, name="wave_generator", color=cq.Color(0.90, 0.55, 0.15))
+        shapes = {"circular_spline": self.shapes["circular_spline"], "flexspline": self.deformed_shape(psi_deg),
+                  "wave_generator": self.wg_shape_at(psi_deg)}  # fmt: skip
+        for name, shape in shapes.items():
+            a.add(cq.Solid(shape), name=name, color=cq.Color(*PART_COLOURS[name]))
         return a
+
+    # ---- 2-D outlines for meshes and pictures (mm loops; outer first, then holes)
+    def loops(self, chord_mm: float) -> dict[str, list[NDArray[np.float64]]]:
+        """Every part's end-face outline sampled to ``chord_mm`` (outer loop first, then holes)."""
+        r = self.report
+        cs_loops = [_circle_points(r["cs_outer_diameter_mm"] / 2, chord_mm), self.cs_ring.polygon(chord_mm)]
+        if r["cs_bolt_holes"]:
+            n_b, d_b, pcd = r["cs_bolt_holes"]
+            for i in range(n_b):
+                c = polar_point(pcd / 2, 2 * math.pi * (i + 0.5) / n_b)
+                cs_loops.append(_circle_points(d_b / 2, chord_mm, tuple(c), clockwise=True))
+        cam = occ.sample_curve(self.cam, chord_mm)[:-1]
+        return {
+            "flexspline": [sample_loop(self.fs_segments, chord_mm),
+                           _circle_points(r["fs_bore_diameter_mm"] / 2, chord_mm, clockwise=True)],
+            "circular_spline": cs_loops,
+            "wave_generator": [cam, _circle_points(r["wg_shaft_diameter_mm"] / 2, chord_mm, clockwise=True)],
+        }  # fmt: skip
+
+    def assembly_loops(self, psi_deg: float, chord_mm: float) -> dict[str, list[NDArray[np.float64]]]:
+        """Outline loops of the CS, the flexspline deformed at ψ (kernel-free, the geometry of
+        :meth:`deformed_shape`) and the cam turned to ψ."""
+        und = self.loops(chord_mm)
+        dfs = deformed_fs_outline(self.design, math.radians(psi_deg))
+        rot = math.radians(psi_deg)
+        return {
+            "circular_spline": und["circular_spline"],
+            "flexspline": [sample_loop(dfs.outer, chord_mm), dfs.bore[:-1]],
+            "wave_generator": [rotate_cw(lp, rot) for lp in und["wave_generator"]],
+        }
 
 
 def _cs_defaults(design: Design) -> dict[str, float]:
     g = design.gear
     return {"outer_diameter_mm": 2 * (g.r2 + 0.1 * g.r2 + 3 * g.module_mm)}
-
-
-def cs_pitch_edges(design: Design, cs, tol: float = CS_FIT_TOL_MM):
-    """Edges of one CS pitch (tooth space 0), tooth axis to tooth axis, and the fitted right flank."""
-    cq = _cq()
-    V = cq.Vector
-    half = math.pi / cs.z
-    fl = cs.flank
-    R = np.hypot(fl[:, 0], fl[:, 1])
-    th_tip = float(np.arctan2(fl[0, 0], fl[0, 1]))
-    th_top = float(np.arctan2(fl[-1, 0], fl[-1, 1]))
-    right = cq.Edge.makeSplineApprox([V(x, y, 0) for x, y in fl], tol=tol, minDeg=3, maxDeg=8)
-    left = right.mirror("YZ")
-    r_root = max(cs.r_root, float(R[-1]))
-
-    def arc(r, a0, a1):
-        am = 0.5 * (a0 + a1)
-        return cq.Edge.makeThreePointArc(V(r * math.sin(a0), r * math.cos(a0), 0), V(r * math.sin(am), r * math.cos(am), 0),
-                                         V(r * math.sin(a1), r * math.cos(a1), 0))  # fmt: skip
-
-    top_r = V(r_root * math.sin(th_top), r_root * math.cos(th_top), 0)
-    top_l = V(-r_root * math.sin(th_top), r_root * math.cos(th_top), 0)
-    edges = [arc(float(R[0]), -half, -th_tip), left]
-    if r_root - R[-1] > 1e-9:
-        edges.append(cq.Edge.makeLine(V(-fl[-1, 0], fl[-1, 1], 0), top_l))
-    edges.append(arc(r_root, -th_top, th_top))
-    if r_root - R[-1] > 1e-9:
-        edges.append(cq.Edge.makeLine(top_r, V(fl[-1, 0], fl[-1, 1], 0)))
-    edges += [right, arc(float(R[0]), th_tip, half)]
-    return edges, right
-
-
-def flank_deviation(edge, points: NDArray[np.float64]) -> float:
-    """Largest distance (mm) of ``points`` from ``edge`` (exact projection onto the curve)."""
-    from OCP.BRep import BRep_Tool
-    from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
-    from OCP.gp import gp_Pnt
-
-    curve = BRep_Tool.Curve_s(edge.wrapped, 0.0, 1.0)
-    worst = 0.0
-    for x, y in points:
-        proj = GeomAPI_ProjectPointOnCurve(gp_Pnt(float(x), float(y), 0.0), curve)
-        if proj.NbPoints() == 0:
-            raise CadBuildError("CS flank B-spline: a point does not project onto the fitted curve")
-        worst = max(worst, proj.LowerDistance())
-    return worst
-
-
-def _ring_copies(edges, z: int):
-    cq = _cq()
-    out = []
-    for j in range(z):
-        # a pitch runs clockwise (Θ from −π/z to π/z); the next one in the loop is a pitch further
-        # clockwise: cadquery's rotation is counter-clockwise, hence the minus sign
-        ang = -360.0 * j / z
-        out += [e.rotate(cq.Vector(0, 0, 0), cq.Vector(0, 0, 1), ang) if j else e for e in edges]
-    return out
 
 
 def _checked_keywords(design: Design, bore_diameter_mm, outer_diameter_mm, bearing_mm, shaft_diameter_mm, bolt_holes,
@@ -336,10 +279,13 @@ def _checked_keywords(design: Design, bore_diameter_mm, outer_diameter_mm, beari
 def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, outer_diameter_mm: float | None = None,
           bearing_mm: float | None = None, shaft_diameter_mm: float | None = None,
           bolt_holes: tuple[int, float, float] | None = None, variant: str = "ring",
-          cup: dict[str, float] | None = None,
-          progress: Callable[[str, float], None] | None = None) -> Parts:  # fmt: skip
+          cup: dict[str, float] | None = None, progress: Callable[[str, float], None] | None = None,
+          parallel: bool = True) -> Parts:  # fmt: skip
     """Build the flexspline, the circular spline and the wave-generator cam of ``design``.
 
+    ``cs`` : a conjugate solve of ``design`` (:func:`swgcad.meshing.conjugate.solve`) to build the
+    CS from; by default it is solved here.  Either way it is kept as ``Parts.conjugate`` and every
+    export of these parts uses it.
     Defaults: FS bore = the rim's inside (r_m − t/2); CS outer diameter = 2·(1.1·r2 + 3m);
     WG cam = the FS bore less a bearing section of 0.08·r_m (``bearing_mm`` in (0, r_bore/2]),
     with a shaft bore of 0.3·r_m.
@@ -347,18 +293,23 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
     ``variant`` = ``ring`` or ``cup`` (toothed rim at the open end of a thin cylindrical wall,
     diaphragm and boss; ``cup`` overrides any of :data:`CUP_DEFAULTS`' keys).
     ``progress(stage, fraction)``, if given, is called as each stage starts (fraction of the
-    build in [0, 1], from the time each stage took at z1 = 400, ending with ``("done", 1.0)``):
-    a large gear takes minutes (85 s at z1 = 889).
+    build in [0, 1]), ending with ``("done", 1.0)``.
+    ``parallel``: check the flexspline in a forked child while the others are built (POSIX).
     Every keyword is checked first: a bad one is a ParameterError naming it.
     """
+    if not isinstance(parallel, bool):
+        raise ParameterError("parallel", parallel, "True or False")
     bolt_holes, cup = _checked_keywords(design, bore_diameter_mm, outer_diameter_mm, bearing_mm, shaft_diameter_mm,
                                         bolt_holes, variant, cup, progress)  # fmt: skip
+    from ..meshing.conjugate import CircularSpline, solve
+
+    if cs is not None and not (isinstance(cs, CircularSpline) and cs.z == design.gear.z_circ
+                               and math.isclose(cs.settings.get("module_mm", design.m), design.m)):  # fmt: skip
+        raise ParameterError("cs", cs, "None or the conjugate solve of this design (swgcad.meshing.conjugate.solve)")
 
     def report_progress(stage: str, fraction: float) -> None:
         if progress is not None:
             progress(stage, fraction)
-
-    from ..meshing.conjugate import solve
 
     t0 = time.perf_counter()
     g = design.gear
@@ -368,91 +319,95 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
     if not 0 < bore < design.r_m - rim / 2 + 1e-9:
         raise ParameterError("bore_diameter_mm", bore_diameter_mm, f"in (0, {2 * (design.r_m - rim / 2):.4f}] mm")
     report_progress("flexspline", 0.0)
-    fs_segs = fs_outline(design)
-    profiles: dict[str, Any] = {}
-    fs = _extrude(_edges(fs_segs), [_circle_edges(bore)], b, "flexspline", profiles)
+    fs_segs = fs_ring_segments(design)
+    fs = _solid(_segments_wire(fs_segs, "flexspline"), [_circle_wire(bore)], b, "flexspline", check=False)
+    # the flexspline is checked in a forked child while this process builds and checks the others
+    fs_check = Forked(occ.check_valid, fs, "flexspline", parallel=parallel)
+    fs_face_area = outline_area(fs_segs) - math.pi * bore**2
     t_fs = time.perf_counter() - t0
 
-    report_progress("circular spline: conjugate solve", 0.65)
-    cs_res = solve(design) if cs is None else cs
-    od = _cs_defaults(design)["outer_diameter_mm"] if outer_diameter_mm is None else outer_diameter_mm
-    if not od / 2 > cs_res.r_root + 0.5 * g.module_mm:
-        raise ParameterError(
-            "outer_diameter_mm", od, f"more than 2·(r_f2 + 0.5m) = {2 * (cs_res.r_root + 0.5 * g.module_mm):.4f} mm"
-        )
-    report_progress("circular spline: flank B-spline", 0.66)
-    pitch_edges, flank_edge = cs_pitch_edges(design, cs_res)
-    dev = flank_deviation(flank_edge, cs_res.flank)
-    if dev > 5e-4:
-        raise CadBuildError(f"circular spline: the flank B-spline deviates {dev * 1e3:.3f} µm (> 0.5 µm) from the "
-                            "conjugate points; try more profile points (analysis.n_profile)")  # fmt: skip
-    cs_edges = _ring_copies(pitch_edges, cs_res.z)
-    holes = [cs_edges]
-    if bolt_holes is not None:
-        n_b, d_b, pcd = bolt_holes
-        if not (
-            isinstance(n_b, int)
-            and n_b >= 1
-            and d_b > 0
-            and pcd / 2 - d_b / 2 > cs_res.r_root + 0.3 * g.module_mm
-            and pcd / 2 + d_b / 2 < od / 2 - 0.3 * g.module_mm
-            and 2 * math.pi * pcd / 2 / n_b > 1.2 * d_b
-        ):
-            raise ParameterError("bolt_holes", bolt_holes, "(count >= 1, diameter, pitch-circle diameter) with the holes "
-                                 f"between the CS root (r = {cs_res.r_root:.3f}) and the outer diameter ({od:.3f}), not overlapping")  # fmt: skip
-        cq = _cq()
-        for i in range(n_b):
-            a = 2 * math.pi * (i + 0.5) / n_b
-            holes.append(
-                [
-                    cq.Edge.makeCircle(
-                        d_b / 2, cq.Vector(pcd / 2 * math.sin(a), pcd / 2 * math.cos(a), 0), cq.Vector(0, 0, 1)
-                    )
-                ]
+    def cs_and_wg():
+        report_progress("circular spline: conjugate solve", 0.35)
+        cs_res = solve(design) if cs is None else cs
+        od = _cs_defaults(design)["outer_diameter_mm"] if outer_diameter_mm is None else outer_diameter_mm
+        if not od / 2 > cs_res.r_root + 0.5 * g.module_mm:
+            raise ParameterError(
+                "outer_diameter_mm", od, f"more than 2·(r_f2 + 0.5m) = {2 * (cs_res.r_root + 0.5 * g.module_mm):.4f} mm"
             )
-    report_progress("circular spline: solid", 0.67)
-    cs_solid = _extrude(_circle_edges(od / 2), holes, b, "circular spline", profiles)
-    t_cs = time.perf_counter() - t0 - t_fs
+        report_progress("circular spline: flank B-spline", 0.45)
+        ring = cs_pitch(cs_res)
+        dev = flank_deviation(ring.flank, cs_res.flank)
+        if dev > 5e-4:
+            raise CadBuildError(f"circular spline: the flank B-spline deviates {dev * 1e3:.3f} µm (> 0.5 µm) from the "
+                                "conjugate points; try more profile points (analysis.n_profile)")  # fmt: skip
+        holes = [ring.wire()]
+        if bolt_holes is not None:
+            n_b, d_b, pcd = bolt_holes
+            if not (
+                pcd / 2 - d_b / 2 > cs_res.r_root + 0.3 * g.module_mm
+                and pcd / 2 + d_b / 2 < od / 2 - 0.3 * g.module_mm
+                and 2 * math.pi * pcd / 2 / n_b > 1.2 * d_b
+            ):
+                raise ParameterError("bolt_holes", bolt_holes, "(count >= 1, diameter, pitch-circle diameter) with the holes "
+                                     f"between the CS root (r = {cs_res.r_root:.3f}) and the outer diameter ({od:.3f}), not overlapping")  # fmt: skip
+            for i in range(n_b):
+                holes.append(_circle_wire(d_b / 2, tuple(polar_point(pcd / 2, 2 * math.pi * (i + 0.5) / n_b))))
+        report_progress("circular spline: solid", 0.5)
+        cs_solid = _solid(_circle_wire(od / 2, clockwise=False), holes, b, "circular spline")
+        cs_face_area = math.pi * (od / 2) ** 2 + ring.z * ring.area_term()  # the toothed bore runs clockwise
+        if bolt_holes is not None:
+            cs_face_area -= bolt_holes[0] * math.pi * (bolt_holes[1] / 2) ** 2
+        t_cs = time.perf_counter() - t0 - t_fs
 
-    from .deformed import cam_outline_points
+        bearing = 0.08 * design.r_m if bearing_mm is None else bearing_mm
+        shaft = 0.3 * design.r_m if shaft_diameter_mm is None else shaft_diameter_mm / 2
+        report_progress("wave generator", 0.85)
+        pts = cam_outline_points(design, bearing)
+        if np.min(np.hypot(pts[:, 0], pts[:, 1])) <= shaft + 0.5:
+            raise ParameterError("shaft_diameter_mm", shaft_diameter_mm, "smaller than the cam (leave 0.5 mm of wall)")
+        cam = occ.periodic_spline(pts[:-1])
+        wg = _solid(_curve_wire(cam, signed_area(pts[:-1]) < 0, False), [_circle_wire(shaft)], b, "wave generator")
+        wg_face_area = abs(occ.green_term(cam)) - math.pi * shaft**2
 
-    bearing = 0.08 * design.r_m if bearing_mm is None else bearing_mm
-    shaft = 0.3 * design.r_m if shaft_diameter_mm is None else shaft_diameter_mm / 2
-    cq = _cq()
-    report_progress("wave generator", 0.91)
-    pts = cam_outline_points(design, bearing)
-    if np.min(np.hypot(pts[:, 0], pts[:, 1])) <= shaft + 0.5:
-        raise ParameterError("shaft_diameter_mm", shaft_diameter_mm, "smaller than the cam (leave 0.5 mm of wall)")
+        return cs_res, od, ring, dev, cs_solid, cs_face_area, t_cs, bearing, shaft, cam, wg, wg_face_area
+
     try:
-        cam = cq.Edge.makeSpline([cq.Vector(x, y, 0) for x, y in pts[:-1]], periodic=True)
-    except Exception as err:
-        raise CadBuildError(f"wave generator: the cam spline failed ({err}); try another bearing allowance") from err
-    wg = _extrude([cam], [_circle_edges(shaft)], b, "wave generator", profiles)
-
-    report_cup = {}
+        cs_res, od, ring, dev, cs_solid, cs_face_area, t_cs, bearing, shaft, cam, wg, wg_face_area = cs_and_wg()
+        fs_check.result()
+    except BaseException:
+        fs_check.cancel()
+        raise
+    report_cup: dict[str, float] = {}
+    fs_volume = fs_face_area * b
     if variant == "cup":
-        report_progress("cup flexspline", 0.93)
-        fs, report_cup = _cup(design, fs, bore, cup or {})
-    report_progress("volumes", 0.95)
-    fs_area = outline_area(fs_segs) - math.pi * bore**2
+        report_progress("cup flexspline", 0.9)
+        fs, report_cup = cup_flexspline(design, fs, bore, cup or {})
+        from OCP.BRepGProp import BRepGProp
+        from OCP.GProp import GProp_GProps
+
+        gp = GProp_GProps()
+        BRepGProp.VolumeProperties_s(fs, gp)
+        fs_volume = float(gp.Mass())
     report = {
-        "fs_outline_area_mm2": fs_area,
+        "fs_outline_area_mm2": fs_face_area,
         "fs_variant": variant,
-        "fs_volume_mm3": prism_volume(fs, b) if variant == "ring" else fs.Volume(),
+        "fs_volume_mm3": fs_volume,
         **report_cup,
         "cs_bolt_holes": list(bolt_holes) if bolt_holes else None,
         "fs_bore_diameter_mm": 2 * bore,
         "cs_outer_diameter_mm": od,
         "cs_fit_tolerance_mm": CS_FIT_TOL_MM,
         "cs_fit_max_dev_um": dev * 1e3,
-        "cs_volume_mm3": prism_volume(cs_solid, b),
+        "cs_volume_mm3": cs_face_area * b,
         "wg_bearing_mm": bearing,
         "wg_shaft_diameter_mm": 2 * shaft,
-        "wg_volume_mm3": prism_volume(wg, b),
+        "wg_volume_mm3": wg_face_area * b,
         "face_width_mm": b,
         "build_fs_s": t_fs,
         "build_cs_s": t_cs,
+        "build_s": time.perf_counter() - t0,
         "valid": True,
     }
     report_progress("done", 1.0)
-    return Parts(design, fs, cs_solid, wg, flank_edge, dev, report, profiles)
+    shapes = {"flexspline": fs, "circular_spline": cs_solid, "wave_generator": wg}
+    return Parts(design, cs_res, shapes, ring, cam, fs_segs, dev, report)

@@ -1,5 +1,11 @@
-"""The design's file set: STEP/STL/DXF through :mod:`swgcad.cad`, the drawings and the render
-from the parts' 2-D outlines (matplotlib), the design and the flank tables.
+"""The design's file set: STEP/STL/DXF through :mod:`swgcad.cad`, the drawing, the assembly
+picture and the render from the parts' 2-D outlines (matplotlib, no hidden-line removal), the
+design and the flank tables.
+
+Work is done once: the conjugate solve carried by ``Parts`` feeds the DXF, the CSV and the STEP;
+the deformed flexspline is built once, for the assembly STEP, and drawn from its 2-D outline.
+Where the platform can fork, the STEP files are written by a child process while this one meshes,
+draws and writes the tables (two cores, half the wall time); ``parallel=False`` runs serially.
 
 Every file is written to a temporary name and moved into place: complete or absent.
 """
@@ -7,41 +13,62 @@ Every file is written to a temporary name and moved into place: complete or abse
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .._fork import Forked
+from .._io import current_run
 from ..errors import CadBuildError, ParameterError
 from ..params import real_number
 
-__all__ = ["export_all", "write_svg", "write_assembly_picture", "write_render", "FORMATS"]
+__all__ = ["export_all", "write_svg", "write_assembly_picture", "write_render", "FORMATS", "PICTURE_CHORD_MODULES",
+           "RENDER_CHORD_MODULES"]
 
 FORMATS = ("step", "stl", "dxf", "svg")
+PICTURE_CHORD_MODULES = 5e-3
+"""Chord of the outlines in the drawings and the render, × m (1.75 µm at m = 0.35): below a pixel
+of the detail views (6.9 m over about 900 pixels at 150 dpi)."""
+RENDER_CHORD_MODULES = 1.5e-2
+"""Chord of the outlines extruded for the shaded render, × m (5.25 µm at m = 0.35)."""
+
+_LABEL = {"flexspline": "flexspline", "circular_spline": "circular spline", "wave_generator": "wave generator"}
 
 
-def write_svg(parts, path: str | Path, chord_mm: float = 2e-3) -> list[Path]:
-    """A drawing of the part outlines (SVG, and PNG beside it), from the B-rep edges sampled to
-    ``chord_mm``: much faster than hidden-line removal of the 3-D solids, and what a wire-EDM
-    drawing shows anyway."""
-    from ..cad.export import profile_loops
+def _labelled(loops: dict[str, list]) -> dict[str, list]:
+    return {_LABEL[k]: v for k, v in loops.items()}
+
+
+def _picture_chord(parts, chord_mm: float | None, coeff: float = PICTURE_CHORD_MODULES) -> float:
+    from ..cad.export import CHORD_MM_RANGE
+
+    c = coeff * parts.design.m if chord_mm is None else chord_mm
+    return real_number(c, "chord_mm", *CHORD_MM_RANGE)
+
+
+def write_svg(parts, path: str | Path, chord_mm: float | None = None) -> list[Path]:
+    """A drawing of the part outlines (SVG, and PNG beside it), the outlines sampled to
+    ``chord_mm`` (default :data:`PICTURE_CHORD_MODULES` × m): what a wire-EDM drawing shows."""
     from .plots import plot_drawing, save_figure
 
-    loops = profile_loops(parts, chord_mm)
+    loops = parts.loops(_picture_chord(parts, chord_mm))
     d = parts.design
-    fig = plot_drawing(loops, {"design": d.name, "z1": d.gear.z_flex, "z2": d.gear.z_circ, "module_mm": d.m,
-                               "face_width_mm": d.gear.face_width_mm}, detail_center=(0.0, d.gear.r2))  # fmt: skip
+    fig = plot_drawing(_labelled(loops), {"design": d.name, "z1": d.gear.z_flex, "z2": d.gear.z_circ, "module_mm": d.m,
+                                          "face_width_mm": d.gear.face_width_mm}, detail_center=(0.0, d.gear.r2))  # fmt: skip
     return save_figure(fig, Path(path).with_suffix(""), ("svg", "png"))
 
 
-def write_assembly_picture(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float = 2e-3) -> list[Path]:
+def write_assembly_picture(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float | None = None,
+                           loops: dict[str, list] | None = None) -> list[Path]:  # fmt: skip
     """PNG/SVG picture of the assembly at WG angle ψ: CS, the deformed flexspline, the cam."""
-    from ..cad.export import assembly_loops
     from .plots import plot_drawing, save_figure
 
     d = parts.design
     rot = math.radians(psi_deg)
-    fig = plot_drawing(assembly_loops(parts, psi_deg, chord_mm),
+    lp = parts.assembly_loops(psi_deg, _picture_chord(parts, chord_mm)) if loops is None else loops
+    fig = plot_drawing(_labelled(lp),
                        {"design": d.name, "wg_angle_deg": psi_deg, "z1": d.gear.z_flex, "z2": d.gear.z_circ,
                         "deflection_mm": d.u0}, detail_center=(d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot)))  # fmt: skip
     fig.axes[0].set_title(f"{d.name}: assembly at WG angle {psi_deg:g}° (flexspline deformed)")
@@ -49,45 +76,55 @@ def write_assembly_picture(parts, path: str | Path, psi_deg: float = 0.0, chord_
     return save_figure(fig, Path(path).with_suffix(""), ("png", "svg"))
 
 
-def write_render(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float = 5e-3) -> list[Path]:
+def write_render(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float | None = None,
+                 loops: dict[str, list] | None = None) -> list[Path]:  # fmt: skip
     """A shaded 3-D rendering (PNG) of the assembly at WG angle ψ and of the meshing zone, from
-    the solids' outlines sampled to ``chord_mm`` and extruded by manifold3d."""
+    the outlines sampled to ``chord_mm`` (default :data:`RENDER_CHORD_MODULES` × m) and extruded by
+    manifold3d."""
     import manifold3d as mf
 
-    from ..cad.export import assembly_loops
     from .plots import plot_render, save_figure
 
     d = parts.design
     b = d.gear.face_width_mm
     rot = math.radians(psi_deg)
-    colours = {
-        "circular spline": (0.62, 0.64, 0.68),
-        "flexspline": (0.25, 0.50, 0.85),
-        "wave generator": (0.92, 0.58, 0.18),
-    }
+    colours = {"circular spline": (0.62, 0.64, 0.68), "flexspline": (0.25, 0.50, 0.85), "wave generator": (0.92, 0.58, 0.18)}
+    c = _picture_chord(parts, chord_mm, RENDER_CHORD_MODULES)
     meshes = {}
-    for name, ls in assembly_loops(parts, psi_deg, chord_mm).items():
+    for name, ls in _labelled(parts.assembly_loops(psi_deg, c) if loops is None else loops).items():
         m = mf.CrossSection([lp * 1000.0 for lp in ls], mf.FillRule.EvenOdd).extrude(b * 1000.0).to_mesh()
         meshes[name] = (np.asarray(m.vert_properties)[:, :3] / 1000.0, np.asarray(m.tri_verts), colours[name])
     zx, zy = d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot)
-    fig = plot_render(meshes, {"design": d.name, "wg_angle_deg": psi_deg, "chord_um": chord_mm * 1e3},
+    fig = plot_render(meshes, {"design": d.name, "wg_angle_deg": psi_deg, "chord_um": c * 1e3},
                       zoom=(zx, zy, 1.2), title=f"{d.name} at WG angle {psi_deg:g}°")  # fmt: skip
     return save_figure(fig, Path(path).with_suffix(""), ("png",))
 
 
+def _write_steps(parts, out: Path, psi_deg: float) -> dict[str, Any]:
+    """The part STEPs and the assembly STEP; returns the files and timings."""
+    from ..cad.export import write_assembly_step, write_step
+    from ..cad.parts import PART_NAMES
+
+    files, t0 = [], time.perf_counter()
+    for n in PART_NAMES:
+        files.append(str(write_step(parts.shapes[n], out / f"{n}.step")))
+    t1 = time.perf_counter()
+    files.append(str(write_assembly_step(parts, out / "assembly.step", psi_deg)))
+    return {"files": files, "timings_s": {"step_parts": t1 - t0, "step_assembly": time.perf_counter() - t1}}
+
+
 def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
-               psi_deg: float = 0.0, cs_as: str = "spline") -> dict[str, Any]:  # fmt: skip
+               psi_deg: float = 0.0, cs_as: str = "spline", parallel: bool = True) -> dict[str, Any]:  # fmt: skip
     """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV.
 
-    ``formats`` ⊆ :data:`FORMATS`, not empty; ``chord_mm`` in :data:`CHORD_MM_RANGE`; ``psi_deg``
-    in [−360, 360].  All are checked before anything is written.
+    ``formats`` ⊆ :data:`FORMATS`, not empty; ``chord_mm`` (the STL chord) in
+    :data:`~swgcad.cad.export.CHORD_MM_RANGE`; ``psi_deg`` (the WG angle of the assembly) in
+    [−360, 360].  All are checked before anything is written.
     """
-    import time
-
-    from ..cad.export import CHORD_MM_RANGE, write_assembly_step, write_dxf, write_prism_stl, write_step, write_stl
-    from ..cad.parts import Parts
+    from ..cad.export import CHORD_MM_RANGE, write_dxf, write_part_stl, write_stl
+    from ..cad.parts import PART_NAMES, Parts
     from ..params import save_design
-    from .tables import write_csv
+    from .tables import write_cs_flank_csv, write_csv
 
     if isinstance(formats, str) or not formats or any(f not in FORMATS for f in formats):
         raise ParameterError("formats", formats, "a non-empty tuple of " + ", ".join(FORMATS))
@@ -97,59 +134,70 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
         raise ParameterError("cs_as", cs_as, "'spline' or 'polyline'")
     if not isinstance(parts, Parts):
         raise ParameterError("parts", parts, "the Parts of swgcad.build")
+    if not isinstance(parallel, bool):
+        raise ParameterError("parallel", parallel, "True or False")
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Any] = {"files": [], "timings_s": {}}
-    named = {"flexspline": parts.fs, "circular_spline": parts.cs, "wave_generator": parts.wg}
-    if "step" in formats:
-        t0 = time.perf_counter()
-        for n, s in named.items():
-            written["files"].append(str(write_step(s, out / f"{n}.step")))
-        written["timings_s"]["step_parts"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        written["files"].append(str(write_assembly_step(parts.assembly(psi_deg), out / "assembly.step")))
-        written["timings_s"]["step_assembly"] = time.perf_counter() - t0
-    if "stl" in formats:
-        t0 = time.perf_counter()
-        keys = {"flexspline": "flexspline", "circular_spline": "circular spline", "wave_generator": "wave generator"}
-        written["stl"] = {}
-        for n in named:
-            if n == "flexspline" and parts.report.get("fs_variant") == "cup":  # not a prism: the kernel meshes it
-                write_stl(parts.fs, out / f"{n}.stl", chord_mm)
-                import trimesh
+    steps = Forked(_write_steps, parts, out, psi_deg, parallel=parallel) if "step" in formats else None
+    try:
+        if "stl" in formats:
+            t0 = time.perf_counter()
+            written["stl"] = {}
+            loops = parts.loops(chord_mm / 4) if parts.report.get("fs_variant") != "cup" else None
+            for n in PART_NAMES:
+                path = out / f"{n}.stl"
+                if n == "flexspline" and loops is None:  # the cup is not a prism: the kernel meshes it
+                    written["stl"][n] = _kernel_stl(parts, path, chord_mm, write_stl)
+                    loops = parts.loops(chord_mm / 4)
+                else:
+                    written["stl"][n] = write_part_stl(parts, n, path, chord_mm, loops)
+                written["files"].append(str(path))
+            written["timings_s"]["stl"] = time.perf_counter() - t0
+        if "dxf" in formats:
+            t0 = time.perf_counter()
+            written["files"].append(str(write_dxf(parts, out / "outlines.dxf", cs_as=cs_as)))
+            written["timings_s"]["dxf"] = time.perf_counter() - t0
+        if "svg" in formats:
+            t0 = time.perf_counter()
+            written["files"] += [str(p) for p in write_svg(parts, out / "drawing.svg")]
+            asm = parts.assembly_loops(psi_deg, _picture_chord(parts, None))
+            written["files"] += [str(p) for p in write_assembly_picture(parts, out / "assembly.png", psi_deg, loops=asm)]
+            written["files"] += [str(p) for p in write_render(parts, out / "render.png", psi_deg)]
+            written["timings_s"]["svg"] = time.perf_counter() - t0
+        save_design(parts.design, out / "design.toml")
+        save_design(parts.design, out / "design.json")
+        from ..geometry.profile import flex_tooth
 
-                m = trimesh.load(str(out / f"{n}.stl"))
-                written["stl"][n] = {"triangles": int(len(m.faces)), "volume_mm3": float(m.volume),
-                                     "watertight": bool(m.is_watertight)}  # fmt: skip
-                if not m.is_watertight:
-                    (out / f"{n}.stl").unlink()
-                    raise CadBuildError("STL of the cup flexspline is not watertight; try a coarser chord tolerance")
-            else:
-                written["stl"][n] = write_prism_stl(parts.profiles[keys[n]], parts.design.gear.face_width_mm,
-                                                    out / f"{n}.stl", chord_mm)  # fmt: skip
-            written["files"].append(str(out / f"{n}.stl"))
-        written["timings_s"]["stl"] = time.perf_counter() - t0
-    if "dxf" in formats:
-        t0 = time.perf_counter()
-        written["files"].append(str(write_dxf(parts, out / "outlines.dxf", cs_as=cs_as)))
-        written["timings_s"]["dxf"] = time.perf_counter() - t0
-    if "svg" in formats:
-        t0 = time.perf_counter()
-        written["files"] += [str(p) for p in write_svg(parts, out / "drawing.svg")]
-        written["files"] += [str(p) for p in write_assembly_picture(parts, out / "assembly.png", psi_deg)]
-        written["files"] += [str(p) for p in write_render(parts, out / "render.png", psi_deg)]
-        written["timings_s"]["svg"] = time.perf_counter() - t0
-    save_design(parts.design, out / "design.toml")
-    save_design(parts.design, out / "design.json")
-    from ..geometry.profile import flex_tooth
-
-    s, xy, _ = flex_tooth(parts.design).sample(400)
-    write_csv(out / "fs_flank.csv", ["s_mm", "x_mm", "y_mm"], [s, xy[:, 0], xy[:, 1]], ["S1 frame"])
-    from ..meshing.conjugate import solve
-
-    cs = solve(parts.design)
-    write_csv(out / "cs_flank.csv", ["x_mm", "y_mm", "branch"], [cs.flank[:, 0], cs.flank[:, 1], cs.flank_branch],
-              ["S2 frame, right flank of tooth space 0 ordered by radius; branch 0 = corner trajectory",
-               f"B-spline fit max deviation {parts.cs_fit_max_dev_mm * 1e3:.4f} um"])  # fmt: skip
-    written["files"] += [str(out / "design.toml"), str(out / "design.json"), str(out / "fs_flank.csv"),
-                         str(out / "cs_flank.csv")]  # fmt: skip
+        s, xy, _ = flex_tooth(parts.design).sample(400)
+        write_csv(out / "fs_flank.csv", ["s_mm", "x_mm", "y_mm"], [s, xy[:, 0], xy[:, 1]], ["S1 frame"])
+        write_cs_flank_csv(out / "cs_flank.csv", parts.conjugate,
+                           [f"B-spline fit max deviation {parts.cs_fit_max_dev_mm * 1e3:.4f} um"])  # fmt: skip
+        written["files"] += [str(out / n) for n in ("design.toml", "design.json", "fs_flank.csv", "cs_flank.csv")]
+        if steps is not None:
+            t0 = time.perf_counter()
+            res = steps.result()
+            run = current_run()
+            if steps.forked and run is not None:  # written by the child: record them here
+                for f in res["files"]:
+                    run.add(Path(f))
+            written["files"] = res["files"] + written["files"]
+            written["timings_s"].update(res["timings_s"])
+            written["timings_s"]["step_wait"] = time.perf_counter() - t0
+    except BaseException:
+        if steps is not None:
+            steps.cancel()
+        raise
     return written
+
+
+def _kernel_stl(parts, path: Path, chord_mm: float, write_stl) -> dict[str, Any]:
+    import trimesh
+
+    write_stl(parts.shapes["flexspline"], path, chord_mm)
+    m = trimesh.load(str(path))
+    if not m.is_watertight:
+        path.unlink()
+        raise CadBuildError("STL of the cup flexspline is not watertight; try a coarser chord tolerance")
+    return {"triangles": int(len(m.faces)), "volume_mm3": float(m.volume), "watertight": True}
+
