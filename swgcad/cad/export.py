@@ -70,12 +70,31 @@ def write_stl(shape, path: str | Path, chord_mm: float = 1e-3, angular: float = 
     return write_atomic(path, w)
 
 
+def _closed_2_manifold(tris: NDArray[np.int64]) -> bool:
+    """Whether every edge of the triangles is shared by exactly two of them, once each way round."""
+    e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    fwd = e[:, 0].astype(np.int64) * (int(e.max()) + 1) + e[:, 1]
+    rev = e[:, 1].astype(np.int64) * (int(e.max()) + 1) + e[:, 0]
+    return len(np.unique(fwd)) == len(fwd) and np.array_equal(np.sort(fwd), np.sort(rev))
+
+
+def _binary_stl(verts: NDArray[np.float64], tris: NDArray[np.int64]) -> bytes:
+    """A binary STL: 80-byte header, triangle count, then normal, three vertices, attribute."""
+    v = verts[tris]  # (T, 3, 3)
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    rec = np.zeros(len(tris), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+    rec["n"], rec["v"] = n, v
+    header = b"swgcad binary STL, mm".ljust(80, b" ")
+    return header + np.uint32(len(tris)).tobytes() + rec.tobytes()
+
+
 def write_prism_stl(loops: list[NDArray[np.float64]], height: float, path: str | Path) -> dict:
     """Binary STL of an extruded part from its sampled end-face loops (mm; outer first, then the
-    holes), triangulated and extruded by manifold3d: watertight by construction, and seconds
-    faster than meshing B-spline faces.  Returns the mesh figures."""
+    holes), triangulated and extruded by manifold3d: watertight by construction (and checked:
+    every edge shared by two triangles, once each way round), and seconds faster than meshing
+    B-spline faces.  Returns the mesh figures."""
     import manifold3d as mf
-    import trimesh
 
     height = real_number(height, "height", 0.0, 1e6, lo_open=True)
     # work in µm so Clipper's 8 decimals are far below the chord tolerance
@@ -84,11 +103,15 @@ def write_prism_stl(loops: list[NDArray[np.float64]], height: float, path: str |
     if m.status() != mf.Error.NoError:
         raise CadBuildError(f"STL of {Path(path).name}: manifold3d reports {m.status()}")
     mesh = m.to_mesh()
-    tm = trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3] / 1000.0, np.asarray(mesh.tri_verts), process=False)
-    if not tm.is_watertight:
+    verts = np.asarray(mesh.vert_properties, dtype=float)[:, :3] / 1000.0
+    tris = np.asarray(mesh.tri_verts, dtype=np.int64)
+    if not _closed_2_manifold(tris):
         raise CadBuildError(f"STL of {Path(path).name}: the mesh is not watertight")
-    write_atomic(path, lambda tmp: tm.export(str(tmp), file_type="stl"))
-    return {"triangles": int(len(tm.faces)), "volume_mm3": float(tm.volume), "watertight": True}
+    data = _binary_stl(verts, tris)
+    write_atomic(path, lambda tmp: tmp.write_bytes(data))
+    v = verts[tris]
+    volume = float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
+    return {"triangles": int(len(tris)), "volume_mm3": volume, "watertight": True}
 
 
 def write_part_stl(parts: Parts, name: str, path: str | Path, chord_mm: float = 1e-3,

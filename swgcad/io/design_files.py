@@ -4,8 +4,9 @@ design and the flank tables.
 
 Work is done once: the conjugate solve carried by ``Parts`` feeds the DXF, the CSV and the STEP;
 the deformed flexspline is built once, for the assembly STEP, and drawn from its 2-D outline.
-Where the platform can fork, the STEP files are written by a child process while this one meshes,
-draws and writes the tables (two cores, half the wall time); ``parallel=False`` runs serially.
+Where the platform can fork, the STEP files are written by two children (the part files; the
+deformed flexspline and the assembly) while this process meshes, draws and writes the tables, so
+both cores stay busy; ``parallel=False`` runs everything here, in order.
 
 Every file is written to a temporary name and moved into place: complete or absent.
 """
@@ -100,17 +101,21 @@ def write_render(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float 
     return save_figure(fig, Path(path).with_suffix(""), ("png",))
 
 
-def _write_steps(parts, out: Path, psi_deg: float) -> dict[str, Any]:
-    """The part STEPs and the assembly STEP; returns the files and timings."""
-    from ..cad.export import write_assembly_step, write_step
+def _write_part_steps(parts, out: Path) -> dict[str, Any]:
+    from ..cad.export import write_step
     from ..cad.parts import PART_NAMES
 
-    files, t0 = [], time.perf_counter()
-    for n in PART_NAMES:
-        files.append(str(write_step(parts.shapes[n], out / f"{n}.step")))
-    t1 = time.perf_counter()
-    files.append(str(write_assembly_step(parts, out / "assembly.step", psi_deg)))
-    return {"files": files, "timings_s": {"step_parts": t1 - t0, "step_assembly": time.perf_counter() - t1}}
+    t0 = time.perf_counter()
+    files = [str(write_step(parts.shapes[n], out / f"{n}.step")) for n in PART_NAMES]
+    return {"files": files, "timings_s": {"step_parts": time.perf_counter() - t0}}
+
+
+def _write_assembly_step(parts, out: Path, psi_deg: float) -> dict[str, Any]:
+    from ..cad.export import write_assembly_step
+
+    t0 = time.perf_counter()
+    files = [str(write_assembly_step(parts, out / "assembly.step", psi_deg))]
+    return {"files": files, "timings_s": {"step_assembly": time.perf_counter() - t0}}
 
 
 def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
@@ -139,7 +144,10 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Any] = {"files": [], "timings_s": {}}
-    steps = Forked(_write_steps, parts, out, psi_deg, parallel=parallel) if "step" in formats else None
+    steps = []
+    if "step" in formats:  # two children: the part files, and the deformed flexspline + the assembly
+        steps = [Forked(_write_part_steps, parts, out, parallel=parallel),
+                 Forked(_write_assembly_step, parts, out, psi_deg, parallel=parallel)]  # fmt: skip
     try:
         if "stl" in formats:
             t0 = time.perf_counter()
@@ -174,19 +182,22 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
         write_cs_flank_csv(out / "cs_flank.csv", parts.conjugate,
                            [f"B-spline fit max deviation {parts.cs_fit_max_dev_mm * 1e3:.4f} um"])  # fmt: skip
         written["files"] += [str(out / n) for n in ("design.toml", "design.json", "fs_flank.csv", "cs_flank.csv")]
-        if steps is not None:
-            t0 = time.perf_counter()
-            res = steps.result()
+        t0 = time.perf_counter()
+        step_files = []
+        for job in steps:
+            res = job.result()
             run = current_run()
-            if steps.forked and run is not None:  # written by the child: record them here
+            if job.forked and run is not None:  # written by a child: record them here
                 for f in res["files"]:
                     run.add(Path(f))
-            written["files"] = res["files"] + written["files"]
+            step_files += res["files"]
             written["timings_s"].update(res["timings_s"])
+        written["files"] = step_files + written["files"]
+        if steps:
             written["timings_s"]["step_wait"] = time.perf_counter() - t0
     except BaseException:
-        if steps is not None:
-            steps.cancel()
+        for job in steps:
+            job.cancel()
         raise
     return written
 
