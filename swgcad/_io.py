@@ -60,7 +60,7 @@ def _target(path: str | Path) -> Path:
     return Path(text)
 
 
-def write_atomic(path: str | Path, writer: Callable[[Path], None]) -> Path:
+def write_atomic(path: str | Path, writer: Callable[[Path], object]) -> Path:
     """Call ``writer(tmp_path)`` then move the file into place; remove it on any failure."""
     p = _target(path)
     p.parent.mkdir(parents=True, exist_ok=True)

@@ -12,6 +12,7 @@ import numbers
 import os
 import re
 import sys
+import types
 import warnings
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -203,7 +204,8 @@ _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 
 def _deprecated(message: str) -> None:
     """Warn about an old name, attributed to the first caller outside swgcad."""
-    frame, level = sys._getframe(1), 2
+    frame: types.FrameType | None = sys._getframe(1)
+    level = 2
     while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE_DIR + os.sep):
         frame, level = frame.f_back, level + 1
     warnings.warn(message, SwgcadDeprecationWarning, stacklevel=level)
@@ -227,13 +229,13 @@ def _new_keys(cls: type, data: dict[str, Any], where: str, what: str = "key") ->
 
 def _accepts_old_keywords(cls: type) -> type:
     """Let ``cls(old=…)`` construct as ``cls(new=…)`` with a notice, for the names in ``_old_names``."""
-    init = cls.__init__
+    init = cls.__dict__["__init__"]
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         init(self, *args, **_new_keys(cls, kwargs, cls.__name__, "keyword"))
 
     __init__.__doc__, __init__.__wrapped__ = init.__doc__, init  # type: ignore[attr-defined]
-    cls.__init__ = __init__  # type: ignore[method-assign]
+    setattr(cls, "__init__", __init__)  # noqa: B010 - mypy refuses a method assignment
     return cls
 
 
@@ -540,7 +542,7 @@ def _build(cls: type, data: Any, where: str, what: str = "key") -> Any:
     try:
         return cls(**kwargs)
     except ParameterError as err:
-        raise _renamed(err, cls._section, where) from err.__cause__
+        raise _renamed(err, getattr(cls, "_section"), where) from err.__cause__  # noqa: B009
 
 
 def design_from_dict(data: dict[str, Any]) -> Design:
@@ -621,7 +623,7 @@ def save_design(design: Design, path: str | Path) -> Path:
 
 # --------------------------------------------------------------------------- presets
 def _paper(name: str, **tooth_and_wg: float) -> Design:
-    wg = {"deflection_coeff": tooth_and_wg.pop("deflection_coeff")}
+    wg: dict[str, Any] = {"deflection_coeff": tooth_and_wg.pop("deflection_coeff")}
     return Design(name=name, tooth=Tooth(**tooth_and_wg), wave_generator=WaveGenerator(**wg))
 
 

@@ -36,7 +36,7 @@ def cup_flexspline(design: Design, ring_shape, bore: float, cup: dict[str, float
     pts = [(r_bb, 0.0), (bore + wall, 0.0), (bore + wall, L - b + 0.5 * b), (bore, L - b + 0.5 * b), (bore, td),
            (r_boss, td), (r_boss, h_boss), (r_bb, h_boss)]  # fmt: skip
     try:
-        body = cq.Workplane("XZ").polyline(pts).close().revolve(360, (0, 0, 0), (0, 1, 0)).val()
+        body = cq.Workplane("XZ").polyline(pts).close().revolve(360, (0, 0, 0), (0, 1, 0)).findSolid()
         rim = ring.translate(cq.Vector(0, 0, L - b))
         solid = rim.fuse(body).clean()
     except Exception as err:

@@ -131,8 +131,8 @@ def write_part_stl(parts: Parts, name: str, path: str | Path, chord_mm: float = 
 
 
 def _dxf_arc(msp, seg: Arc, layer: str) -> None:
-    a0, sweep = arc_angles(seg.center, seg.start, seg.mid, seg.end)
-    a0, a1 = math.degrees(float(a0)), math.degrees(float(a0 + sweep))
+    t0, sweep = arc_angles(seg.center, seg.start, seg.mid, seg.end)
+    a0, a1 = math.degrees(float(t0)), math.degrees(float(t0 + sweep))
     start, end = (a0, a1) if sweep > 0 else (a1, a0)  # DXF arcs run counter-clockwise
     msp.add_arc(seg.center, seg.radius, start, end, dxfattribs={"layer": layer})
 

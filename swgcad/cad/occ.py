@@ -221,7 +221,8 @@ def polar_arc_points(r: float, a0: float, a1: float) -> tuple[tuple[float, float
     """Start, mid and end of the arc of radius r about the origin between polar angles Θ0, Θ1
     (clockwise from +Y, SPEC §2)."""
     am = 0.5 * (a0 + a1)
-    return tuple((r * math.sin(a), r * math.cos(a)) for a in (a0, am, a1))  # type: ignore[return-value]
+    p0, pm, p1 = ((r * math.sin(a), r * math.cos(a)) for a in (a0, am, a1))
+    return p0, pm, p1
 
 
 def sample_curve(curve, chord_mm: float) -> NDArray[np.float64]:

@@ -260,7 +260,7 @@ def _checked_keywords(design: Design, bore_diameter_mm, outer_diameter_mm, beari
         if isinstance(bolt_holes, (str, bytes)) or not isinstance(bolt_holes, (tuple, list)) or len(bolt_holes) != 3:
             raise ParameterError("bolt_holes", bolt_holes, allowed)
         n_b, d_b, pcd = bolt_holes
-        if isinstance(n_b, bool) or not isinstance(n_b, numbers.Integral) or not 1 <= n_b <= 1000:
+        if isinstance(n_b, bool) or not isinstance(n_b, numbers.Integral) or not 1 <= int(n_b) <= 1000:
             raise ParameterError("bolt_holes", bolt_holes, allowed + "; the count in [1, 1000]")
         d_b = real_number(d_b, "bolt_holes[1] (diameter_mm)", 0.0, 2 * top, lo_open=True)
         pcd = real_number(pcd, "bolt_holes[2] (pitch-circle diameter_mm)", 0.0, 2 * top, lo_open=True)

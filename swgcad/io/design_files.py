@@ -206,7 +206,7 @@ def _kernel_stl(parts, path: Path, chord_mm: float, write_stl) -> dict[str, Any]
     import trimesh
 
     write_stl(parts.shapes["flexspline"], path, chord_mm)
-    m = trimesh.load(str(path))
+    m: Any = trimesh.load(str(path))
     if not m.is_watertight:
         path.unlink()
         raise CadBuildError("STL of the cup flexspline is not watertight; try a coarser chord tolerance")
