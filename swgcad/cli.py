@@ -528,12 +528,10 @@ def cmd_design(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- check
 def cmd_check(args: argparse.Namespace) -> int:
     """Exit 0: no interference; 3: interference found; 2: bad input."""
-    import numpy as np
 
-    from ._io import write_text_atomic
     from .check.design import check_design, worst_tooth_pose
     from .io.plots import plot_check, plot_worst, save_figure
-    from .io.tables import write_json
+    from .io.report import write_check_report
     from .meshing.cs import cs_curve
 
     if not 8 <= args.n_psi <= 100_000:
@@ -574,27 +572,8 @@ def cmd_check(args: argparse.Namespace) -> int:
 
         depth_um = overlap_depth(wp.tooth_polygon, wp.patch, tol_mm=tolerances(design).depth_mm) * 1e3
         res = replace(res, settings={**res.settings, "worst_tooth_boolean_depth_um": depth_um})
+    verdict = write_check_report(out, design.name, res, from_meshes=bool(args.meshes))
     w = res.worst()
-    verdict = "INTERFERENCE" if res.interferes else "no interference"
-    bad_angles = [float(np.degrees(p)) for p, t in zip(res.psi, res.teeth) if t] if res.interferes else []
-    md = [f"# swgcad interference check: {design.name}", "", f"**Verdict: {verdict}**", "",
-          f"- WG angles checked (n_psi): {args.n_psi} over a revolution; tooth positions intersected: {res.n_checked}",
-          f"- worst angle: ψ = {w.psi_deg:.3f}°, overlap {w.overlap_area_mm2 * 1e6:.3f} µm² "
-          f"({w.overlap_volume_mm3:.3e} mm³), teeth {list(w.teeth)}",
-          f"- minimum clearance over the revolution: {float(res.min_clearance_mm.min()) * 1e3:.4f} µm"
-          + ("" if args.meshes else f" (signed clearance of swgcad.clearance; interference below "
-                                     f"−{res.settings['clear_tol_mm'] * 1e3:.4g} µm = −6e-5·m)"),
-          *([f"- registration of the meshes: flexspline {res.settings.get('fs_registration_offset_deg', float('nan')):.3g}°, "
-             f"circular_spline {res.settings.get('cs_registration_offset_deg', float('nan')):.3g}° off the design"]
-            if args.meshes else []),
-          f"- angles with interference: {len(bad_angles)}", "",
-          "![overlap and clearance](check.png)", "", "" if args.meshes else "![worst tooth](check_worst.png)", "",
-          "Settings:", "", "```"]  # fmt: skip
-    md += [f"{k_} = {v}" for k_, v in res.settings.items()] + ["```", ""]
-    write_text_atomic(out / "check_report.md", "\n".join(md))
-    write_json(out / "check_report.json", {"verdict": verdict, "worst": w, "settings": res.settings,
-                                           "psi_deg": np.degrees(res.psi), "overlap_area_mm2": res.overlap_area_mm2,
-                                           "min_clearance_um": res.min_clearance_mm * 1e3, "teeth": res.teeth})  # fmt: skip
     print(f"interference check of {design.name}: {verdict} -> {out / 'check_report.md'}")
     print(f"  worst: psi {w.psi_deg:.3f} deg, overlap {w.overlap_area_mm2 * 1e6:.3f} um2, teeth {list(w.teeth[:12])}"
           f"{' ...' if len(w.teeth) > 12 else ''}; min clearance {float(res.min_clearance_mm.min()) * 1e3:.4f} um")  # fmt: skip

@@ -1,16 +1,17 @@
-"""The analysis report: tables assembled from results, and the markdown/JSON report with its
-figures (``write_analysis_report``)."""
+"""The reports: tables assembled from results, the analysis report (``write_analysis_report``:
+markdown, JSON and its figures) and the interference-check report (``write_check_report``)."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..analysis.summary import second_conjugate_gap
 
-__all__ = ["conjugate_zone_rows"]
+__all__ = ["write_check_report", "conjugate_zone_rows"]
 
 
 def conjugate_zone_rows(results: dict[str, Any]) -> list[dict[str, Any]]:
@@ -188,3 +189,34 @@ def _brief(a) -> dict[str, Any]:
     keys = ("design", "cs_definition", "mapping", "wg_shape", "evaluation_mapping", "evaluation_wg_shape",
             "flank_allowance_um", "n_psi", "n_grid", "n_s")  # fmt: skip
     return {k: s[k] for k in keys if k in s}
+
+
+def write_check_report(out: Path, design_name: str, res, *, from_meshes: bool) -> str:
+    """``check_report.md`` and ``check_report.json`` of an interference check ``res`` (a
+    :class:`~swgcad.check.design.CheckResult`) into ``out``; returns the verdict text.  The figures
+    ``check.png`` (and ``check_worst.png`` for a design check) are linked, written by the caller."""
+    from .._io import write_text_atomic
+    from .tables import write_json
+
+    w = res.worst()
+    verdict = "INTERFERENCE" if res.interferes else "no interference"
+    bad_angles = [float(np.degrees(p)) for p, t in zip(res.psi, res.teeth) if t] if res.interferes else []
+    md = [f"# swgcad interference check: {design_name}", "", f"**Verdict: {verdict}**", "",
+          f"- WG angles checked (n_psi): {len(res.psi)} over a revolution; tooth positions intersected: {res.n_checked}",
+          f"- worst angle: ψ = {w.psi_deg:.3f}°, overlap {w.overlap_area_mm2 * 1e6:.3f} µm² "
+          f"({w.overlap_volume_mm3:.3e} mm³), teeth {list(w.teeth)}",
+          f"- minimum clearance over the revolution: {float(res.min_clearance_mm.min()) * 1e3:.4f} µm"
+          + ("" if from_meshes else f" (signed clearance of swgcad.clearance; interference below "
+                                     f"−{res.settings['clear_tol_mm'] * 1e3:.4g} µm = −6e-5·m)"),
+          *([f"- registration of the meshes: flexspline {res.settings.get('fs_registration_offset_deg', float('nan')):.3g}°, "
+             f"circular_spline {res.settings.get('cs_registration_offset_deg', float('nan')):.3g}° off the design"]
+            if from_meshes else []),
+          f"- angles with interference: {len(bad_angles)}", "",
+          "![overlap and clearance](check.png)", "", "" if from_meshes else "![worst tooth](check_worst.png)", "",
+          "Settings:", "", "```"]  # fmt: skip
+    md += [f"{k_} = {v}" for k_, v in res.settings.items()] + ["```", ""]
+    write_text_atomic(Path(out) / "check_report.md", "\n".join(md))
+    write_json(Path(out) / "check_report.json", {"verdict": verdict, "worst": w, "settings": res.settings,
+                                           "psi_deg": np.degrees(res.psi), "overlap_area_mm2": res.overlap_area_mm2,
+                                           "min_clearance_um": res.min_clearance_mm * 1e3, "teeth": res.teeth})  # fmt: skip
+    return verdict
