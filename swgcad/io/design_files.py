@@ -30,8 +30,12 @@ __all__ = ["export_all", "write_svg", "write_assembly_picture", "write_render", 
 
 FORMATS = ("step", "stl", "dxf", "svg")
 PICTURE_CHORD_MODULES = 5e-3
-"""Chord of the outlines in the drawings and the render, × m (1.75 µm at m = 0.35): below a pixel
-of the detail views (6.9 m over about 900 pixels at 150 dpi)."""
+"""Chord of the outlines in the detail views of the drawings, × m (1.75 µm at m = 0.35): below a
+pixel (6.9 m over about 900 pixels at 150 dpi)."""
+OVERVIEW_CHORD_MODULES = 2e-2
+"""Chord of the outlines in the whole-drive views, × m (7 µm at m = 0.35; a pixel is 70 µm)."""
+DETAIL_HALF_MODULES = 3.43
+"""Half width of the detail views, × m (1.2 mm at m = 0.35)."""
 RENDER_CHORD_MODULES = 1.5e-2
 """Chord of the outlines extruded for the shaded render, × m (5.25 µm at m = 0.35)."""
 
@@ -40,6 +44,40 @@ _LABEL = {"flexspline": "flexspline", "circular_spline": "circular spline", "wav
 
 def _labelled(loops: dict[str, list]) -> dict[str, list]:
     return {_LABEL[k]: v for k, v in loops.items()}
+
+
+def _clipped(loops: dict[str, list], center, half: float) -> dict[str, list]:
+    """The parts of closed loops inside the square ``center`` ± 1.5·``half``, as open polylines."""
+    out: dict[str, list] = {}
+    for name, ls in loops.items():
+        runs = []
+        for lp in ls:
+            closed = np.vstack([lp, lp[:1]])
+            inside = np.all(np.abs(closed - np.asarray(center)) < 1.5 * half, axis=1)
+            if not inside.any():
+                continue
+            # runs of consecutive inside points, each widened by one point so no segment is lost
+            idx = np.flatnonzero(np.diff(np.concatenate([[0], inside.astype(np.int8), [0]])))
+            for a, b in zip(idx[::2], idx[1::2]):
+                runs.append(closed[max(a - 1, 0) : min(b + 1, len(closed))])
+        out[_LABEL[name]] = runs
+    return out
+
+
+def _drawing_loops(parts, psi_deg: float | None, chord_mm: float | None):
+    """(overview loops, detail runs, detail centre) of the undeformed parts (``psi_deg`` None) or
+    of the assembly at ψ."""
+    d = parts.design
+    fine = _picture_chord(parts, chord_mm)
+    coarse = max(fine, OVERVIEW_CHORD_MODULES * d.m)
+    rot = 0.0 if psi_deg is None else math.radians(psi_deg)
+    center = (d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot))
+    half = DETAIL_HALF_MODULES * d.m
+
+    def loops(c):
+        return parts.loops(c) if psi_deg is None else parts.assembly_loops(psi_deg, c)
+
+    return _labelled(loops(coarse)), _clipped(loops(fine), center, half), center, half
 
 
 def _picture_chord(parts, chord_mm: float | None, coeff: float = PICTURE_CHORD_MODULES) -> float:
@@ -54,31 +92,29 @@ def write_svg(parts, path: str | Path, chord_mm: float | None = None) -> list[Pa
     ``chord_mm`` (default :data:`PICTURE_CHORD_MODULES` × m): what a wire-EDM drawing shows."""
     from .plots import plot_drawing, save_figure
 
-    loops = parts.loops(_picture_chord(parts, chord_mm))
     d = parts.design
-    fig = plot_drawing(_labelled(loops), {"design": d.name, "z1": d.gear.z_flex, "z2": d.gear.z_circ, "module_mm": d.m,
-                                          "face_width_mm": d.gear.face_width_mm}, detail_center=(0.0, d.gear.r2))  # fmt: skip
+    overview, detail, center, half = _drawing_loops(parts, None, chord_mm)
+    fig = plot_drawing(overview, {"design": d.name, "z1": d.gear.z_flex, "z2": d.gear.z_circ, "module_mm": d.m,
+                                  "face_width_mm": d.gear.face_width_mm},
+                       detail_center=center, detail_half=half, detail_runs=detail)  # fmt: skip
     return save_figure(fig, Path(path).with_suffix(""), ("svg", "png"))
 
 
-def write_assembly_picture(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float | None = None,
-                           loops: dict[str, list] | None = None) -> list[Path]:  # fmt: skip
+def write_assembly_picture(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float | None = None) -> list[Path]:
     """PNG/SVG picture of the assembly at WG angle ψ: CS, the deformed flexspline, the cam."""
     from .plots import plot_drawing, save_figure
 
     d = parts.design
-    rot = math.radians(psi_deg)
-    lp = parts.assembly_loops(psi_deg, _picture_chord(parts, chord_mm)) if loops is None else loops
-    fig = plot_drawing(_labelled(lp),
-                       {"design": d.name, "wg_angle_deg": psi_deg, "z1": d.gear.z_flex, "z2": d.gear.z_circ,
-                        "deflection_mm": d.u0}, detail_center=(d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot)))  # fmt: skip
+    overview, detail, center, half = _drawing_loops(parts, psi_deg, chord_mm)
+    fig = plot_drawing(overview, {"design": d.name, "wg_angle_deg": psi_deg, "z1": d.gear.z_flex, "z2": d.gear.z_circ,
+                                  "deflection_mm": d.u0},
+                       detail_center=center, detail_half=half, detail_runs=detail)  # fmt: skip
     fig.axes[0].set_title(f"{d.name}: assembly at WG angle {psi_deg:g}° (flexspline deformed)")
     fig.axes[1].set_title("detail at the WG major axis")
     return save_figure(fig, Path(path).with_suffix(""), ("png", "svg"))
 
 
-def write_render(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float | None = None,
-                 loops: dict[str, list] | None = None) -> list[Path]:  # fmt: skip
+def write_render(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float | None = None) -> list[Path]:
     """A shaded 3-D rendering (PNG) of the assembly at WG angle ψ and of the meshing zone, from
     the outlines sampled to ``chord_mm`` (default :data:`RENDER_CHORD_MODULES` × m) and extruded by
     manifold3d."""
@@ -92,7 +128,7 @@ def write_render(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float 
     colours = {"circular spline": (0.62, 0.64, 0.68), "flexspline": (0.25, 0.50, 0.85), "wave generator": (0.92, 0.58, 0.18)}
     c = _picture_chord(parts, chord_mm, RENDER_CHORD_MODULES)
     meshes = {}
-    for name, ls in _labelled(parts.assembly_loops(psi_deg, c) if loops is None else loops).items():
+    for name, ls in _labelled(parts.assembly_loops(psi_deg, c)).items():
         m = mf.CrossSection([lp * 1000.0 for lp in ls], mf.FillRule.EvenOdd).extrude(b * 1000.0).to_mesh()
         meshes[name] = (np.asarray(m.vert_properties)[:, :3] / 1000.0, np.asarray(m.tri_verts), colours[name])
     zx, zy = d.gear.r2 * math.sin(rot), d.gear.r2 * math.cos(rot)
@@ -169,8 +205,7 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
         if "svg" in formats:
             t0 = time.perf_counter()
             written["files"] += [str(p) for p in write_svg(parts, out / "drawing.svg")]
-            asm = parts.assembly_loops(psi_deg, _picture_chord(parts, None))
-            written["files"] += [str(p) for p in write_assembly_picture(parts, out / "assembly.png", psi_deg, loops=asm)]
+            written["files"] += [str(p) for p in write_assembly_picture(parts, out / "assembly.png", psi_deg)]
             written["files"] += [str(p) for p in write_render(parts, out / "render.png", psi_deg)]
             written["timings_s"]["svg"] = time.perf_counter() - t0
         save_design(parts.design, out / "design.toml")

@@ -331,17 +331,24 @@ def plot_pareto(front: ParetoFront, points: dict[str, tuple[float, float]], sett
     return fig
 
 
-def plot_drawing(loops: dict[str, list], settings: Mapping[str, Any], detail_center=(0.0, 28.3), detail_half=1.2):
-    """A 2-D drawing of the part outlines (top view) with a detail of the mesh at the major axis."""
+def plot_drawing(loops: dict[str, list], settings: Mapping[str, Any], detail_center=(0.0, 28.3), detail_half=1.2,
+                 detail_runs: dict[str, list] | None = None):  # fmt: skip
+    """A 2-D drawing of the part outlines (top view) with a detail of the mesh at the major axis.
+
+    ``loops`` : {part: closed loops (N, 2) mm} for the overview (and the detail, unless
+    ``detail_runs`` = {part: open polylines} gives finer ones clipped to the detail window)."""
     plt = _mpl()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 6.5))
     colours = {"flexspline": "tab:blue", "circular spline": "k", "wave generator": "tab:orange"}
     for name, ls in loops.items():
         for i, lp in enumerate(ls):
             closed = np.vstack([lp, lp[:1]])
-            for a in (ax, ax2):
+            for a in (ax, ax2) if detail_runs is None else (ax,):
                 a.plot(closed[:, 0], closed[:, 1], color=colours.get(name, "k"), lw=0.5 if a is ax else 1.0,
                        label=name if (i == 0 and a is ax) else None)  # fmt: skip
+    for name, runs in (detail_runs or {}).items():
+        for run in runs:
+            ax2.plot(run[:, 0], run[:, 1], color=colours.get(name, "k"), lw=1.0)
     for a in (ax, ax2):
         a.set_aspect("equal")
         a.grid(alpha=0.3)
