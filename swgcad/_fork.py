@@ -1,6 +1,7 @@
 """Run a function in a forked child while this process goes on: the OCC kernel holds the GIL, so
 threads do not overlap its work, and a forked child sees the shapes already built without
-pickling them.  Where the platform cannot fork (or ``parallel`` is off) the call runs at once.
+pickling them.  Where a fork is not safe (see :func:`can_fork`) or ``parallel`` is off, the call
+runs at once, in this process.
 
 The child's result comes back through a pipe (it must pickle: numbers, strings, small dicts); an
 exception in the child is raised again in the parent as a ``CadBuildError`` with its message.
@@ -10,6 +11,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -19,8 +22,13 @@ __all__ = ["Forked", "can_fork"]
 
 
 def can_fork() -> bool:
-    """Whether a child can be forked here (POSIX, and not switched off by SWGCAD_NO_FORK=1)."""
-    return "fork" in multiprocessing.get_all_start_methods() and os.environ.get("SWGCAD_NO_FORK", "") != "1"
+    """Whether a child may be forked here: on Linux, from a process with no other Python thread
+    (a fork copies only the calling thread), and not switched off by ``SWGCAD_NO_FORK=1``.  The
+    library forks only when a caller asks (``parallel=True``; the command line does): a GUI that
+    embeds it may run threads of its own that Python does not see."""
+    if os.environ.get("SWGCAD_NO_FORK", "") == "1" or not sys.platform.startswith("linux"):
+        return False
+    return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
 def _child(conn, fn: Callable[..., Any], args: tuple) -> None:
@@ -36,7 +44,7 @@ def _child(conn, fn: Callable[..., Any], args: tuple) -> None:
 class Forked:
     """``fn(*args)`` in a forked child (or at once, serially); :meth:`result` waits for it."""
 
-    def __init__(self, fn: Callable[..., Any], *args: Any, parallel: bool = True) -> None:
+    def __init__(self, fn: Callable[..., Any], *args: Any, parallel: bool = False) -> None:
         self._proc = None
         self._done = False
         self._value: Any = None

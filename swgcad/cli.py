@@ -504,10 +504,10 @@ def cmd_design(args: argparse.Namespace) -> int:
         _status.line(f"building solids: {stage} [{'#' * int(20 * fraction):.<20}] {100 * fraction:3.0f} %  "
                      f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
 
-    parts = build_parts(design, variant=args.variant, bolt_holes=bolts, progress=progress)
+    parts = build_parts(design, variant=args.variant, bolt_holes=bolts, progress=progress, parallel=True)
     _status.line(f"exporting {', '.join(formats)} …  {time.perf_counter() - t0:.1f} s")
     chord_mm, _ = _chord_mm(args)
-    written = export_all(parts, out, formats, chord_mm=chord_mm, psi_deg=args.wg_angle_deg,
+    written = export_all(parts, out, formats, chord_mm=chord_mm, psi_deg=args.wg_angle_deg, parallel=True,
                          cs_as="polyline" if args.dxf_polyline else "spline")  # fmt: skip
     _status.done()
     write_json(out / "cad_report.json", {"design": design.to_dict(), "parts": parts.report, "exports": written,

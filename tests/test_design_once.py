@@ -24,14 +24,14 @@ def _cad_error():
 
 
 def test_forked_returns_the_value_and_names_a_child_failure():
+    assert Forked(math.hypot, 3.0, 4.0, parallel=True).result() == 5.0
     assert Forked(math.hypot, 3.0, 4.0).result() == 5.0
-    assert Forked(math.hypot, 3.0, 4.0, parallel=False).result() == 5.0
-    job = Forked(_boom)
+    job = Forked(_boom, parallel=True)
     assert job.forked == can_fork()
     with pytest.raises(CadBuildError, match="ZeroDivisionError: no pitch"):
         job.result()
     with pytest.raises(CadBuildError, match=r"^circular spline: the kernel built an invalid solid; try more points$"):
-        Forked(_cad_error).result()
+        Forked(_cad_error, parallel=True).result()
 
 
 @pytest.mark.cad
@@ -102,8 +102,13 @@ def test_a_solve_passed_to_build_is_what_the_csv_and_the_dxf_use(tmp_path):
 
 
 def _content(path):
-    if path.suffix == ".step":  # the header carries a time stamp and the file name
-        return [ln for ln in path.read_text().splitlines() if not ln.startswith(("FILE_NAME", "/* "))]
+    if path.suffix == ".step":
+        # the header carries a time stamp and the file name, and OCC numbers the entities in an
+        # order that depends on memory addresses: compare the entities with their numbers removed
+        import re
+
+        lines = [ln for ln in path.read_text().splitlines() if not ln.startswith(("FILE_NAME", "/* "))]
+        return sorted(re.sub(r"#\d+", "#", ln) for ln in lines)
     return path.read_bytes()
 
 
@@ -115,7 +120,7 @@ def test_forked_and_serial_exports_write_the_same_files(tmp_path):
     from swgcad.io.design_files import export_all
 
     d = preset("paper-optimized").with_(**SMALL)
-    parts = build(d)
+    parts = build(d, parallel=True)
     with OutputRun("design", d.name) as run:
         w_par = export_all(parts, tmp_path / "par", ("step", "stl"), parallel=True)
     export_all(parts, tmp_path / "ser", ("step", "stl"), parallel=False)

@@ -280,7 +280,7 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
           bearing_mm: float | None = None, shaft_diameter_mm: float | None = None,
           bolt_holes: tuple[int, float, float] | None = None, variant: str = "ring",
           cup: dict[str, float] | None = None, progress: Callable[[str, float], None] | None = None,
-          parallel: bool = True) -> Parts:  # fmt: skip
+          parallel: bool = False) -> Parts:  # fmt: skip
     """Build the flexspline, the circular spline and the wave-generator cam of ``design``.
 
     ``cs`` : a conjugate solve of ``design`` (:func:`swgcad.meshing.conjugate.solve`) to build the
@@ -294,7 +294,8 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
     diaphragm and boss; ``cup`` overrides any of :data:`CUP_DEFAULTS`' keys).
     ``progress(stage, fraction)``, if given, is called as each stage starts (fraction of the
     build in [0, 1]), ending with ``("done", 1.0)``.
-    ``parallel``: check the flexspline in a forked child while the others are built (POSIX).
+    ``parallel``: check the flexspline in a forked child while the others are built (Linux, a
+    process without other threads; see :func:`swgcad._fork.can_fork`; the command line asks for it).
     Every keyword is checked first: a bad one is a ParameterError naming it.
     """
     if not isinstance(parallel, bool):

@@ -4,9 +4,10 @@ design and the flank tables.
 
 Work is done once: the conjugate solve carried by ``Parts`` feeds the DXF, the CSV and the STEP;
 the deformed flexspline is built once, for the assembly STEP, and drawn from its 2-D outline.
-Where the platform can fork, the STEP files are written by two children (the part files; the
-deformed flexspline and the assembly) while this process meshes, draws and writes the tables, so
-both cores stay busy; ``parallel=False`` runs everything here, in order.
+With ``parallel=True`` (the command line's choice) and where a fork is safe, the STEP files are
+written by two children (the part files; the deformed flexspline and the assembly) while this
+process meshes, draws and writes the tables, so both cores stay busy; by default everything runs
+here, in order.
 
 Every file is written to a temporary name and moved into place: complete or absent.
 """
@@ -155,7 +156,7 @@ def _write_assembly_step(parts, out: Path, psi_deg: float) -> dict[str, Any]:
 
 
 def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
-               psi_deg: float = 0.0, cs_as: str = "spline", parallel: bool = True) -> dict[str, Any]:  # fmt: skip
+               psi_deg: float = 0.0, cs_as: str = "spline", parallel: bool = False) -> dict[str, Any]:  # fmt: skip
     """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV.
 
     ``formats`` ⊆ :data:`FORMATS`, not empty; ``chord_mm`` (the STL chord) in
