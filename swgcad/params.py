@@ -353,6 +353,7 @@ class WaveGenerator:
         return self.deflection_coeff
 
 
+@_accepts_old_keywords
 @dataclass(frozen=True, kw_only=True)
 class AnalysisSettings:
     """Settings of the solver and of the backlash definition (SPEC.md §4, §5, §7): the
@@ -362,7 +363,8 @@ class AnalysisSettings:
     Attributes
     ----------
     mapping : φ↔φ1 rule the flexspline moves under (SPEC.md §4)
-    cs : circular spline the clearance is measured against: ``envelope`` or ``dca`` (SPEC.md §7)
+    cs_definition : circular spline the clearance is measured against: ``envelope`` or ``dca``
+        (SPEC.md §7).  The old name ``cs`` still loads, with a notice.
     flank_allowance_um : normal offset of each CS flank, µm; positive = more clearance
     design_mapping, design_shape : mapping / WG shape the envelope CS is generated under
         (the design/evaluation split of SPEC.md §7); ``None`` = the same as the evaluation
@@ -372,8 +374,9 @@ class AnalysisSettings:
     """
 
     _section: ClassVar[str] = "analysis"
+    _old_names: ClassVar[dict[str, str]] = {"cs": "cs_definition"}
     mapping: str = "distributed"
-    cs: str = "envelope"
+    cs_definition: str = "envelope"
     flank_allowance_um: float = 0.0
     design_mapping: str | None = None
     design_shape: str | None = None
@@ -383,7 +386,7 @@ class AnalysisSettings:
 
     def __post_init__(self) -> None:
         _choice(self, "mapping", MAPPINGS)
-        _choice(self, "cs", CS_KINDS)
+        _choice(self, "cs_definition", CS_KINDS)
         _real(self, "flank_allowance_um", -1000.0, 1000.0)
         _choice(self, "design_mapping", MAPPINGS, optional=True)
         _choice(self, "design_shape", WG_SHAPES, optional=True)
@@ -391,6 +394,12 @@ class AnalysisSettings:
             raise ParameterError("analysis.cs_tooth", self.cs_tooth, "a Tooth or None")
         _int(self, "n_profile", N_PROFILE_MIN, 200_000)
         _int(self, "n_phi", 100, 1_000_000)
+
+    @property
+    def cs(self) -> str:
+        """Deprecated: :attr:`cs_definition`."""
+        _deprecated("AnalysisSettings.cs is deprecated, use AnalysisSettings.cs_definition")
+        return self.cs_definition
 
 
 @dataclass(frozen=True, kw_only=True)

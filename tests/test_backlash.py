@@ -100,7 +100,7 @@ def test_flank_allowance_gives_j_min_equal_to_it(a_um):
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "changes",
-    [{}, {"analysis.cs": "dca"}, {"analysis.design_mapping": "classical"}, {"analysis.design_shape": "elliptical"}],
+    [{}, {"analysis.cs_definition": "dca"}, {"analysis.design_mapping": "classical"}, {"analysis.design_shape": "elliptical"}],
 )
 def test_flank_clearance_matches_a_brute_force_scan(changes):
     """j(φ1) to ≤ 0.01 µm of a brute-force clearance (20 000 outline points against the CS
@@ -120,7 +120,7 @@ def test_flank_clearance_matches_a_brute_force_scan(changes):
 
 def test_interfering_design_is_reported_where_and_how_much():
     # an FS addendum too large for the independent DCA circular spline
-    d = preset("paper-initial").with_(**{"analysis.cs": "dca", "tooth.addendum": 0.72,
+    d = preset("paper-initial").with_(**{"analysis.cs_definition": "dca", "tooth.addendum": 0.72,
                                         "analysis.cs_tooth": preset("paper-initial").tooth})  # fmt: skip
     a = analyze(d)
     inter = a.summary()["interference"]
@@ -188,7 +188,7 @@ def _lopsided():
 
     base = preset("paper-optimized")
     wide = Tooth(**{**base.tooth.__dict__, "pitch_thickness": base.tooth.pitch_thickness + 0.5})
-    return base.with_(**{"gear.z_flex": 30, "gear.z_circ": 32, "analysis.cs": "dca", "analysis.cs_tooth": wide})
+    return base.with_(**{"gear.z_flex": 30, "gear.z_circ": 32, "analysis.cs_definition": "dca", "analysis.cs_tooth": wide})
 
 
 def test_left_and_right_backlash_at_every_wg_angle_match_a_brute_force_of_every_tooth():

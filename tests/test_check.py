@@ -10,7 +10,7 @@ from swgcad.params import preset
 
 def _dca(name="paper-initial"):
     d = preset(name)
-    return d.with_(**{"analysis.cs": "dca", "analysis.cs_tooth": d.tooth})
+    return d.with_(**{"analysis.cs_definition": "dca", "analysis.cs_tooth": d.tooth})
 
 
 @pytest.mark.parametrize("name", ["paper-initial", "paper-optimized"])
@@ -51,7 +51,7 @@ def test_cli_check_exit_codes(tmp_path, capsys):
     assert main(["check", "--preset", "paper-initial", "--n-psi", "36", "--out", str(tmp_path / "a")]) == 0
     assert "no interference" in capsys.readouterr().out
     p = tmp_path / "dca.toml"
-    p.write_text('name = "dca"\n[analysis]\ncs = "dca"\n')
+    p.write_text('name = "dca"\n[analysis]\ncs_definition = "dca"\n')
     assert main(["check", "--params", str(p), "--n-psi", "36", "--out", str(tmp_path / "b")]) == 3
     assert "INTERFERENCE" in capsys.readouterr().out
     for f in ("check_report.md", "check_report.json", "check.png", "check_worst.png"):

@@ -85,7 +85,7 @@ def test_nul_in_file_name(tmp_path, fn):
 # --------------------------------------------------------------------------- field paths
 def test_cs_tooth_errors_name_the_real_path(tmp_path):
     p = tmp_path / "cs.toml"
-    p.write_text("[analysis]\ncs = 'dca'\n[analysis.cs_tooth]\naddendum = -1\n")
+    p.write_text("[analysis]\ncs_definition = 'dca'\n[analysis.cs_tooth]\naddendum = -1\n")
     with pytest.raises(ParameterError) as e:
         load_design(p)
     assert e.value.field == "analysis.cs_tooth.addendum"

@@ -132,11 +132,11 @@ def test_unknown_wg_shape_and_cs_definition_are_parameter_errors():
 
 
 def _with_cs(d, kind):
-    """A copy of ``d`` whose analysis.cs is ``kind``, bypassing validation (as an old pickle could)."""
+    """A copy of ``d`` whose analysis.cs_definition is ``kind``, bypassing validation (as an old pickle could)."""
     import copy
 
     a = copy.copy(d.analysis)
-    object.__setattr__(a, "cs", kind)
+    object.__setattr__(a, "cs_definition", kind)
     out = copy.copy(d)
     object.__setattr__(out, "analysis", a)
     return out

@@ -25,7 +25,7 @@ from swgcad.tolerances import CLEAR_TOL_M, tolerances
 
 
 def _dca(m):
-    return preset("paper-optimized").with_(**{"gear.module_mm": m, "analysis.cs": "dca"})
+    return preset("paper-optimized").with_(**{"gear.module_mm": m, "analysis.cs_definition": "dca"})
 
 
 # --------------------------------------------------------------------------- §1 one definition
@@ -67,7 +67,7 @@ def test_clearance_covers_both_directions_and_every_feature():
         assert depth == pytest.approx(max(0.0, -cc), abs=2 * tol.clear_mm), math.degrees(p)
 
 
-@pytest.mark.parametrize("changes", [{"analysis.design_mapping": "classical"}, {"analysis.cs": "dca"}])
+@pytest.mark.parametrize("changes", [{"analysis.design_mapping": "classical"}, {"analysis.cs_definition": "dca"}])
 def test_one_definition_in_the_summary_the_report_and_the_optimizer(changes, tmp_path):
     from swgcad.io.report import write_analysis_report
 
@@ -217,7 +217,7 @@ def test_analysis_trajectory_and_booleans_agree_in_sign_and_depth(kind, addendum
     changes.update({
         "envelope": {}, "allowance+": {"analysis.flank_allowance_um": 2.0 * m},
         "allowance-": {"analysis.flank_allowance_um": -2.0 * m}, "classical": {"analysis.design_mapping": "classical"},
-        "elliptical": {"analysis.design_shape": "elliptical"}, "dca": {"analysis.cs": "dca"},
+        "elliptical": {"analysis.design_shape": "elliptical"}, "dca": {"analysis.cs_definition": "dca"},
     }[kind])  # fmt: skip
     try:
         d = preset("paper-initial").with_(**changes)
@@ -259,7 +259,7 @@ _BOX = {
     "wave_generator.deflection_coeff": st.floats(0.05, 5.0),
     "wave_generator.shape": st.sampled_from(["cosine", "elliptical"]),
     "analysis.mapping": st.sampled_from(["distributed", "seed", "arc-length", "classical"]),
-    "analysis.cs": st.sampled_from(["envelope", "dca"]),
+    "analysis.cs_definition": st.sampled_from(["envelope", "dca"]),
     "analysis.n_profile": st.one_of(st.just(300), st.integers(300, 1500)),
 }
 
@@ -291,7 +291,7 @@ def test_any_design_in_the_box_is_refused_clearly_or_analysed_without_nan(change
         assert (v is None and k in not_defined) or (v is not None and finite(v)), (k, v)
     # the envelope is clear; below 40 teeth its chords need more than the default samples
     # (measured −6.2e-5·m at z1 = 20 with n_profile = 1200, −5e-6·m with 4800: README, known limits)
-    if d.analysis.cs == "envelope" and (d.gear.z_flex >= 40 or d.analysis.n_profile >= 4800):
+    if d.analysis.cs_definition == "envelope" and (d.gear.z_flex >= 40 or d.analysis.n_profile >= 4800):
         assert s["j_min_um"] * 1e-3 >= -tolerances(d).clear_mm, s["j_min_um"]
 
 

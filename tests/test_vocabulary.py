@@ -206,3 +206,24 @@ def test_cs_flank_csv_of_the_design_export_has_the_same_columns(tmp_path, capsys
     assert main(["conjugate", *P, "--out", str(tmp_path / "cli")]) == 0
     capsys.readouterr()
     assert _header(tmp_path / "cad" / "cs_flank.csv") == _header(tmp_path / "cli" / "cs_flank.csv")
+
+
+def test_the_cs_definition_key_has_one_name_and_the_old_one_still_loads(tmp_path):
+    """Issue 12 item 5: ``analysis.cs`` was a sixth meaning of "cs"; it is ``analysis.cs_definition``,
+    the name the results already carried in their settings."""
+    import warnings
+
+    from swgcad.params import AnalysisSettings, load_design, save_design
+
+    new = preset("paper-initial").with_(**{"analysis.cs_definition": "dca"})
+    with pytest.warns(DeprecationWarning, match=r"analysis\.cs is deprecated, use analysis\.cs_definition"):
+        old = preset("paper-initial").with_(**{"analysis.cs": "dca"})
+    assert old == new
+    with pytest.warns(DeprecationWarning, match="cs_definition"):
+        assert AnalysisSettings(cs="dca") == AnalysisSettings(cs_definition="dca")
+    save_design(new, tmp_path / "d.toml")
+    text = (tmp_path / "d.toml").read_text()
+    assert 'cs_definition = "dca"' in text and "\ncs = " not in text
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert load_design(tmp_path / "d.toml") == new

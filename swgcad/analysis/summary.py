@@ -210,5 +210,5 @@ def analyze(design: Design, *, n_psi: int = 360) -> MeshAnalysis:
     moving = solve(design, mapping=a.mapping, shape=design.wave_generator.shape)
     g2 = second_conjugate_gap(moving, against=cs)
     traj = trajectory(design, cs)
-    settings = {**b.settings, "cs_definition": cs.settings.get("cs_definition", a.cs)}
+    settings = {**b.settings, "cs_definition": cs.settings.get("cs_definition", a.cs_definition)}
     return MeshAnalysis(design, cs, b, tooth_figures(design, cs), g2, traj, moving, settings)

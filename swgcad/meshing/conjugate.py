@@ -406,7 +406,7 @@ def solve(design: Design, *, mapping: str | None = None, shape: str | None = Non
         "l_w_um": kin.l_w * 1e3,
         "corner_points_in_flank": int(len(corner_pts)),
         # stored with the design for the backlash analysis (SPEC §7); the envelope solve ignores them
-        "analysis_cs": a.cs,
+        "analysis_cs": a.cs_definition,
         "analysis_flank_allowance_um": a.flank_allowance_um,
         "elongation_per_quarter_um": kin.elongation_per_quarter * 1e3,
     }

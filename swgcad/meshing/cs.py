@@ -6,7 +6,7 @@ the tip land at r_a2 up to the tooth axis Θ = π/z2.  The left half is its mirr
 repeats every 2π/z2, so one table of knots describes the whole ring.  CS material is where
 R > R_cs(Θ).
 
-Definitions (``analysis.cs`` and friends):
+Definitions (``analysis.cs_definition`` and friends):
 
 - ``envelope``: the exact conjugate of the FS (:func:`swgcad.meshing.conjugate.solve`), generated under
   ``design_mapping`` / ``design_shape`` when given (the design/evaluation split);
@@ -192,7 +192,7 @@ def dca_curve(design: Design, tooth: Tooth | None = None, n: int = 1200) -> CsCu
 def cs_curve(design: Design) -> CsCurve:
     """The CS ``design.analysis`` says to measure against (``envelope`` or ``dca``; anything else
     is a :class:`ParameterError`)."""
-    kind = check_choice("analysis.cs", design.analysis.cs, CS_KINDS)
+    kind = check_choice("analysis.cs_definition", design.analysis.cs_definition, CS_KINDS)
     if kind == "dca":
         c = dca_curve(design)
         a_mm = design.analysis.flank_allowance_um
@@ -201,4 +201,4 @@ def cs_curve(design: Design) -> CsCurve:
         return c
     if kind == "envelope":
         return envelope_curve(design)
-    raise ParameterError("analysis.cs", kind, "one of " + ", ".join(map(repr, CS_KINDS)))  # pragma: no cover
+    raise ParameterError("analysis.cs_definition", kind, "one of " + ", ".join(map(repr, CS_KINDS)))  # pragma: no cover

@@ -114,7 +114,7 @@ class Objective:
         if self.metric != "auto":
             return self.metric
         a = self.space.base.analysis
-        return "g2" if a.cs == "envelope" and a.flank_allowance_um == 0 else "j_min"
+        return "g2" if a.cs_definition == "envelope" and a.flank_allowance_um == 0 else "j_min"
 
     @property
     def h_ref(self) -> float:
