@@ -221,7 +221,9 @@ def _new_keys(cls: type, data: dict[str, Any], where: str, what: str = "key") ->
     for old, new in old_names.items():
         if old in out:
             if new in out:
-                raise ParameterError(f"{where}.{old}", out[old], f"only one of {where}.{old} (deprecated) and {where}.{new}")
+                raise ParameterError(
+                    f"{where}.{old}", out[old], f"only one of {where}.{old} (deprecated) and {where}.{new}"
+                )
             _deprecated(f"{what} {where}.{old} is deprecated, use {where}.{new}")
             out[new] = out.pop(old)
     return out
@@ -415,7 +417,12 @@ class Design:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or len(self.name) > NAME_MAX_CHARS or not _NAME_RE.fullmatch(self.name):
             raise ParameterError("name", self.name, _NAME_ALLOWED)
-        for fname, typ in (("gear", Gear), ("tooth", Tooth), ("wave_generator", WaveGenerator), ("analysis", AnalysisSettings)):
+        for fname, typ in (
+            ("gear", Gear),
+            ("tooth", Tooth),
+            ("wave_generator", WaveGenerator),
+            ("analysis", AnalysisSettings),
+        ):
             if not isinstance(getattr(self, fname), typ):
                 raise ParameterError(fname, getattr(self, fname), f"a {typ.__name__}")
         bore_min = self.r_m - self.u0 - self.gear.rim_mm / 2
@@ -534,7 +541,12 @@ def _drop_none(d: dict[str, Any]) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- (de)serialisation
-_SECTIONS: dict[str, type] = {"gear": Gear, "tooth": Tooth, "wave_generator": WaveGenerator, "analysis": AnalysisSettings}
+_SECTIONS: dict[str, type] = {
+    "gear": Gear,
+    "tooth": Tooth,
+    "wave_generator": WaveGenerator,
+    "analysis": AnalysisSettings,
+}
 
 
 def _build(cls: type, data: Any, where: str, what: str = "key") -> Any:

@@ -100,7 +100,12 @@ def test_flank_allowance_gives_j_min_equal_to_it(a_um):
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "changes",
-    [{}, {"analysis.cs_definition": "dca"}, {"analysis.design_mapping": "classical"}, {"analysis.design_shape": "elliptical"}],
+    [
+        {},
+        {"analysis.cs_definition": "dca"},
+        {"analysis.design_mapping": "classical"},
+        {"analysis.design_shape": "elliptical"},
+    ],
 )
 def test_flank_clearance_matches_a_brute_force_scan(changes):
     """j(φ1) to ≤ 0.01 µm of a brute-force clearance (20 000 outline points against the CS
@@ -188,7 +193,9 @@ def _lopsided():
 
     base = preset("paper-optimized")
     wide = Tooth(**{**base.tooth.__dict__, "pitch_thickness": base.tooth.pitch_thickness + 0.5})
-    return base.with_(**{"gear.z_flex": 30, "gear.z_circ": 32, "analysis.cs_definition": "dca", "analysis.cs_tooth": wide})
+    return base.with_(
+        **{"gear.z_flex": 30, "gear.z_circ": 32, "analysis.cs_definition": "dca", "analysis.cs_tooth": wide}
+    )
 
 
 def test_left_and_right_backlash_at_every_wg_angle_match_a_brute_force_of_every_tooth():

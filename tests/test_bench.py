@@ -150,7 +150,18 @@ def _design_process(out, formats):
     import sys
 
     shutil.rmtree(out, ignore_errors=True)
-    cmd = [sys.executable, "-m", "swgcad", "design", "--preset", "paper-optimized", "--formats", formats, "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "swgcad",
+        "design",
+        "--preset",
+        "paper-optimized",
+        "--formats",
+        formats,
+        "--out",
+        str(out),
+    ]
     subprocess.run(cmd, check=True, capture_output=True)
     return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 

@@ -54,7 +54,10 @@ TOML = {
     "unknown_key": ("[gear]\nmodul_mm = 0.3\n", "gear.modul_mm"),
     "unknown_section": ("[gears]\nmodule_mm = 0.3\n", "gears"),
     "wg_shape": ('[wave_generator]\nshape = "square"\n', "wave_generator.shape"),
-    "cs_tooth_field": ("[analysis]\ncs_definition = 'dca'\n[analysis.cs_tooth]\naddendum = -1\n", "analysis.cs_tooth.addendum"),
+    "cs_tooth_field": (
+        "[analysis]\ncs_definition = 'dca'\n[analysis.cs_tooth]\naddendum = -1\n",
+        "analysis.cs_tooth.addendum",
+    ),
     "cs_tooth_not_table": ("[analysis]\ncs_tooth = 3\n", "analysis.cs_tooth"),
     "name_dotdot": ('name = ".."\n', "name"),
     "name_newline": ('name = "a\\nb"\n', "name"),

@@ -151,9 +151,15 @@ def test_presets_reproduce_the_seeds_effective_height_and_spec_radii():
 def test_round_trip_is_exact(tmp_path, suffix):
     d = preset("paper-optimized").with_(
         name="rt",
-        **{"tooth.pitch_thickness": math.pi / 2 + 1e-13, "analysis.cs_definition": "dca", "analysis.design_mapping": "classical"},
+        **{
+            "tooth.pitch_thickness": math.pi / 2 + 1e-13,
+            "analysis.cs_definition": "dca",
+            "analysis.design_mapping": "classical",
+        },
     )
-    d = d.with_(analysis=AnalysisSettings(cs_definition="dca", cs_tooth=Tooth(addendum=0.6 + 1e-15), flank_allowance_um=0.3))
+    d = d.with_(
+        analysis=AnalysisSettings(cs_definition="dca", cs_tooth=Tooth(addendum=0.6 + 1e-15), flank_allowance_um=0.3)
+    )
     p = save_design(d, tmp_path / f"d{suffix}")
     back = load_design(p)
     assert back == d

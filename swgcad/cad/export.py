@@ -174,7 +174,9 @@ def write_dxf(parts: Parts, path: str | Path, cs_as: str = "spline", polyline_to
             mirrored, angle = item
             pts = rotate_cw(flank * np.array([-1.0, 1.0]) if mirrored else flank, angle)
             if cs_as == "spline":
-                msp.add_open_spline([(x, y, 0.0) for x, y in pts], degree=degree, knots=knots, dxfattribs={"layer": "CS"})
+                msp.add_open_spline(
+                    [(x, y, 0.0) for x, y in pts], degree=degree, knots=knots, dxfattribs={"layer": "CS"}
+                )
             else:
                 msp.add_lwpolyline([(float(x), float(y)) for x, y in pts], dxfattribs={"layer": "CS"})
     msp.add_circle((0, 0), parts.report["cs_outer_diameter_mm"] / 2, dxfattribs={"layer": "CS"})

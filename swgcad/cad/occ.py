@@ -34,7 +34,6 @@ __all__ = ["pnt", "segment_curve", "circle_curve", "approx_bspline", "periodic_s
            "polar_arc_points", "sample_curve", "face_area"]  # fmt: skip
 
 
-
 def _quiet() -> None:
     """The library is silent: OCC's messenger prints only failures (the STEP writer talks)."""
     from OCP.Message import Message, Message_Gravity
@@ -203,7 +202,9 @@ def write_step_assembly(name: str, parts: Sequence[tuple[str, Any, tuple[float, 
         lab = tool.NewShape()
         tool.SetShape(lab, shape)
         TDataStd_Name.Set_s(lab, TCollection_ExtendedString(part))
-        ctool.SetColor(lab, Quantity_Color(*rgb, Quantity_TypeOfColor.Quantity_TOC_RGB), XCAFDoc_ColorType.XCAFDoc_ColorSurf)
+        ctool.SetColor(
+            lab, Quantity_Color(*rgb, Quantity_TypeOfColor.Quantity_TOC_RGB), XCAFDoc_ColorType.XCAFDoc_ColorSurf
+        )
         comp = tool.AddComponent(top, lab, TopLoc_Location())
         TDataStd_Name.Set_s(comp, TCollection_ExtendedString(part))
     tool.UpdateAssemblies()

@@ -75,7 +75,9 @@ def _solid(outer, holes, height: float, what: str, check: bool = True):
     except CadBuildError:
         raise
     except Exception as err:  # OCC raises a variety of Standard_Failure subclasses
-        raise CadBuildError(f"{what}: the kernel failed ({type(err).__name__}: {err}); check the outline for gaps") from err
+        raise CadBuildError(
+            f"{what}: the kernel failed ({type(err).__name__}: {err}); check the outline for gaps"
+        ) from err
     if check:
         occ.check_valid(solid, what)
     return solid
@@ -144,7 +146,9 @@ class Parts:
         for name in PART_NAMES:
             if self.report.get("fs_variant") == "cup" and name == "flexspline":
                 continue
-            bottom = [f for f in cq.Solid(self.shapes[name]).Faces() if f.geomType() == "PLANE" and abs(f.Center().z) < 1e-9][0]
+            bottom = [
+                f for f in cq.Solid(self.shapes[name]).Faces() if f.geomType() == "PLANE" and abs(f.Center().z) < 1e-9
+            ][0]
             out[name] = (bottom.outerWire().Edges(), [w.Edges() for w in bottom.innerWires()])
         return out
 
@@ -161,7 +165,9 @@ class Parts:
         if psi_deg not in self._deformed:
             from .deformed import deformed_solid
 
-            self._deformed[psi_deg] = deformed_solid(self.design, deformed_fs_outline(self.design, math.radians(psi_deg)))
+            self._deformed[psi_deg] = deformed_solid(
+                self.design, deformed_fs_outline(self.design, math.radians(psi_deg))
+            )
         return self._deformed[psi_deg]
 
     def deformed_fs(self, psi_deg: float = 0.0):

@@ -26,8 +26,15 @@ from .._io import current_run
 from ..errors import CadBuildError, ParameterError
 from ..params import real_number
 
-__all__ = ["export_all", "write_svg", "write_assembly_picture", "write_render", "FORMATS", "PICTURE_CHORD_MODULES",
-           "RENDER_CHORD_MODULES"]
+__all__ = [
+    "export_all",
+    "write_svg",
+    "write_assembly_picture",
+    "write_render",
+    "FORMATS",
+    "PICTURE_CHORD_MODULES",
+    "RENDER_CHORD_MODULES",
+]
 
 FORMATS = ("step", "stl", "dxf", "svg")
 PICTURE_CHORD_MODULES = 5e-3
@@ -126,7 +133,11 @@ def write_render(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float 
     d = parts.design
     b = d.gear.face_width_mm
     rot = math.radians(psi_deg)
-    colours = {"circular spline": (0.62, 0.64, 0.68), "flexspline": (0.25, 0.50, 0.85), "wave generator": (0.92, 0.58, 0.18)}
+    colours = {
+        "circular spline": (0.62, 0.64, 0.68),
+        "flexspline": (0.25, 0.50, 0.85),
+        "wave generator": (0.92, 0.58, 0.18),
+    }
     c = _picture_chord(parts, chord_mm, RENDER_CHORD_MODULES)
     meshes = {}
     for name, ls in _labelled(parts.assembly_loops(psi_deg, c)).items():
@@ -247,4 +258,3 @@ def _kernel_stl(parts, path: Path, chord_mm: float, write_stl) -> dict[str, Any]
         path.unlink()
         raise CadBuildError("STL of the cup flexspline is not watertight; try a coarser chord tolerance")
     return {"triangles": int(len(m.faces)), "volume_mm3": float(m.volume), "watertight": True}
-
