@@ -1,5 +1,7 @@
 """Speed targets (run by ``make bench``; not part of ``make test``)."""
 
+import math
+
 import pytest
 
 from swgcad.meshing.conjugate import solve
@@ -181,13 +183,20 @@ def _at_size(z1: int):
     return d.with_(**{"gear.z_flex": z1, "gear.z_circ": z1 + 2, "gear.module_mm": d.m * d.gear.z_flex / z1})
 
 
+_GROWTH: dict[int, float] = {}
+
+
 @pytest.mark.parametrize("z1", [160, 640])
 def test_bench_build_growth(benchmark, _kernel_loaded, z1):
     """Issue 12: ``build`` at constant pitch diameter grows no faster than z^1.2 from z = 160 to
-    640 (compare the two medians: 640 may take at most 4^1.2 = 5.28 × the 160 time)."""
+    640: the 640 median may be at most 4^1.2 = 5.28 × the 160 median (run in this order)."""
     from swgcad.cad.parts import build
 
     d = _at_size(z1)
     parts = benchmark.pedantic(build, args=(d,), rounds=2 if z1 > 200 else 3, iterations=1)
-    benchmark.extra_info["build_s_report"] = parts.report["build_s"]
-    assert parts.report["valid"]
+    assert parts.design.gear.z_flex == z1
+    _GROWTH[z1] = benchmark.stats.stats.median
+    if z1 == 640 and 160 in _GROWTH:
+        ratio = _GROWTH[640] / _GROWTH[160]
+        benchmark.extra_info["growth_exponent"] = round(math.log(ratio) / math.log(4.0), 3)
+        assert ratio <= 4.0**1.2

@@ -23,15 +23,48 @@ def _cad_error():
     raise CadBuildError("circular spline: the kernel built an invalid solid; try more points")
 
 
-def test_forked_returns_the_value_and_names_a_child_failure():
-    assert Forked(math.hypot, 3.0, 4.0, parallel=True).result() == 5.0
-    assert Forked(math.hypot, 3.0, 4.0).result() == 5.0
-    job = Forked(_boom, parallel=True)
-    assert job.forked == can_fork()
+def _missing_file():
+    open("/nonexistent-swgcad-dir/x.step")
+
+
+def _writes_then_hangs(target):
+    import time
+    from pathlib import Path
+
+    Path(target).parent.joinpath(f".{Path(target).name}.abc123.step").write_text("half a file")
+    time.sleep(600)
+
+
+@pytest.mark.parametrize("parallel", [True, False])
+def test_forked_returns_the_value_and_reports_failures_alike(parallel):
+    """Forked or not, the value and the failures come out of result() the same way."""
+    assert Forked(math.hypot, 3.0, 4.0, parallel=parallel).result() == 5.0
+    job = Forked(_boom, parallel=parallel)
+    assert job.forked == (parallel and can_fork())
     with pytest.raises(CadBuildError, match="ZeroDivisionError: no pitch"):
         job.result()
     with pytest.raises(CadBuildError, match=r"^circular spline: the kernel built an invalid solid; try more points$"):
-        Forked(_cad_error, parallel=True).result()
+        Forked(_cad_error, parallel=parallel).result()
+    with pytest.raises(FileNotFoundError) as err:
+        Forked(_missing_file, parallel=parallel).result()
+    assert err.value.filename == "/nonexistent-swgcad-dir/x.step"
+
+
+@pytest.mark.skipif(not can_fork(), reason="no fork on this platform")
+def test_cancel_stops_the_child_at_once_and_removes_its_temporary_files(tmp_path):
+    import time
+
+    target = tmp_path / "part.step"
+    job = Forked(_writes_then_hangs, str(target), parallel=True, targets=[target])
+    assert job.forked
+    for _ in range(200):  # wait until the child has left its half-written file
+        if list(tmp_path.glob(".part.step.*")):
+            break
+        time.sleep(0.01)
+    assert list(tmp_path.glob(".part.step.*"))
+    job.cancel()
+    assert not job._proc.is_alive() and job._proc.exitcode == -15  # SIGTERM, not the 2 s kill
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.cad
@@ -121,8 +154,21 @@ def test_forked_and_serial_exports_write_the_same_files(tmp_path):
 
     d = preset("paper-optimized").with_(**SMALL)
     parts = build(d, parallel=True)
-    with OutputRun("design", d.name) as run:
-        w_par = export_all(parts, tmp_path / "par", ("step", "stl"), parallel=True)
+    forked = []
+    import swgcad.io.design_files as dfm
+
+    class Recording(Forked):  # the real Forked, remembering whether each job really forked
+        def __init__(self, *a, **k):
+            super().__init__(*a, **k)
+            forked.append(self.forked)
+
+    dfm.Forked, real = Recording, dfm.Forked
+    try:
+        with OutputRun("design", d.name) as run:
+            w_par = export_all(parts, tmp_path / "par", ("step", "stl"), parallel=True)
+    finally:
+        dfm.Forked = real
+    assert forked == [True, True]
     export_all(parts, tmp_path / "ser", ("step", "stl"), parallel=False)
     names = sorted(p.name for p in (tmp_path / "ser").iterdir())
     assert names == sorted(p.name for p in (tmp_path / "par").iterdir() if p.name != "swgcad-manifest.json")
@@ -133,3 +179,70 @@ def test_forked_and_serial_exports_write_the_same_files(tmp_path):
     recorded = set(manifest["runs"]["design"]["files"])
     assert {"flexspline.step", "circular_spline.step", "wave_generator.step", "assembly.step"} <= recorded
     assert all(str(tmp_path / "par" / f) in w_par["files"] for f in ("assembly.step", "flexspline.stl"))
+
+
+@pytest.mark.cad
+@pytest.mark.skipif(not can_fork(), reason="no fork on this platform")
+@pytest.mark.slow
+def test_a_failure_after_the_step_children_finished_still_records_their_files(tmp_path, monkeypatch):
+    """The STEP files a child finished are in the manifest even when the parent then fails, so
+    the next run into the folder removes them."""
+    import time
+
+    import swgcad.cad.export as cx
+    from swgcad._io import OutputRun
+    from swgcad.cad.parts import build
+    from swgcad.io.design_files import export_all
+
+    d = preset("paper-optimized").with_(**SMALL)
+    parts = build(d)
+
+    def dxf_fails(*a, **k):
+        time.sleep(8)  # the STEP children are done by now
+        raise OSError(28, "No space left on device", str(tmp_path / "outlines.dxf"))
+
+    monkeypatch.setattr(cx, "write_dxf", dxf_fails)
+    with pytest.raises(OSError), OutputRun("design", d.name):
+        export_all(parts, tmp_path, ("step", "dxf"), parallel=True)
+    manifest = json.loads((tmp_path / "swgcad-manifest.json").read_text())
+    recorded = set(manifest["runs"]["design"]["files"])
+    on_disk = {p.name for p in tmp_path.glob("*.step")}
+    assert on_disk == {"flexspline.step", "circular_spline.step", "wave_generator.step", "assembly.step"}
+    assert on_disk <= recorded
+    assert not list(tmp_path.glob(".*.step*"))
+
+
+@pytest.mark.cad
+def test_reported_volumes_are_the_kernels_end_face_areas_and_the_cup_stl_is_the_cup(tmp_path):
+    from swgcad.cad import occ
+    from swgcad.cad.export import write_part_stl
+    from swgcad.cad.parts import build
+
+    d = preset("paper-optimized").with_(**SMALL)
+    parts = build(d)
+    b = d.gear.face_width_mm
+    for name, key in (("flexspline", "fs"), ("circular_spline", "cs"), ("wave_generator", "wg")):
+        bottom = [f for f in getattr(parts, name).Faces() if f.geomType() == "PLANE" and abs(f.Center().z) < 1e-9]
+        assert len(bottom) == 1, name
+        assert parts.report[f"{key}_volume_mm3"] == pytest.approx(occ.face_area(bottom[0].wrapped) * b, rel=1e-9), name
+    cup = build(d, variant="cup")
+    st = write_part_stl(cup, "flexspline", tmp_path / "cup.stl", 2e-3)
+    assert st["watertight"] and st["volume_mm3"] == pytest.approx(cup.report["fs_volume_mm3"], rel=2e-3)
+    assert st["volume_mm3"] > 2 * parts.report["fs_volume_mm3"]  # the whole cup, not its toothed ring
+
+
+@pytest.mark.cad
+def test_dxf_arcs_run_the_short_way_round(tmp_path):
+    """Every FS and CS arc of the DXF sweeps less than a half turn counter-clockwise: a swapped
+    start and end would draw the complement (the chained end points alone cannot tell)."""
+    import ezdxf
+
+    from swgcad.cad.export import write_dxf
+    from swgcad.cad.parts import build
+
+    parts = build(preset("paper-optimized").with_(**SMALL))
+    write_dxf(parts, tmp_path / "o.dxf")
+    arcs = [e for e in ezdxf.readfile(tmp_path / "o.dxf").modelspace() if e.dxftype() == "ARC"]
+    assert len(arcs) > 2 * parts.design.gear.z_flex
+    sweeps = np.array([(e.dxf.end_angle - e.dxf.start_angle) % 360.0 for e in arcs])
+    assert sweeps.max() < 180.0 and sweeps.min() > 0.0

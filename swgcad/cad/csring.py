@@ -23,6 +23,9 @@ __all__ = ["CS_FIT_TOL_MM", "CsPitch", "cs_pitch", "flank_deviation"]
 
 CS_FIT_TOL_MM = 1e-4
 """Tolerance asked of the CS flank B-spline approximation (0.1 µm); the deviation is measured."""
+ROOT_STEP_MIN_MM = 1e-6
+"""Below this the radial step from the last conjugate point to the root circle is dropped (the
+kernel's vertex tolerance is 1e-7 mm)."""
 
 
 def _polar_arc(r: float, a0: float, a1: float, label: str) -> Arc:
@@ -143,13 +146,14 @@ def cs_pitch(cs, tol: float = CS_FIT_TOL_MM) -> CsPitch:
     top = np.array([flank.EndPoint().X(), flank.EndPoint().Y()])
     R0, R1 = float(np.hypot(*tip)), float(np.hypot(*top))
     th_tip, th_top = float(polar_angle(tip)), float(polar_angle(top))
-    r_root = max(float(cs.r_root), R1)
+    # a root step shorter than ROOT_STEP_MIN_MM is no step: the kernel would merge its two vertices
+    r_root = R1 if float(cs.r_root) - R1 <= ROOT_STEP_MIN_MM else float(cs.r_root)
     pieces: list[Any] = [_polar_arc(R0, -half, -th_tip, "CS tip land"), "left"]
-    if r_root - R1 > 1e-9:
+    if r_root > R1:
         pieces.append(Line((-float(top[0]), float(top[1])), tuple(float(v) for v in polar_point(r_root, -th_top)),  # type: ignore[arg-type]
                            "CS root step"))  # fmt: skip
     pieces.append(_polar_arc(r_root, -th_top, th_top, "CS root land"))
-    if r_root - R1 > 1e-9:
+    if r_root > R1:
         pieces.append(Line(tuple(float(v) for v in polar_point(r_root, th_top)), (float(top[0]), float(top[1])),  # type: ignore[arg-type]
                            "CS root step"))  # fmt: skip
     pieces += ["right", _polar_arc(R0, th_tip, half, "CS tip land")]

@@ -44,6 +44,11 @@ def write_step(shape, path: str | Path) -> Path:
 def write_assembly_step(parts: Parts, path: str | Path, psi_deg: float = 0.0) -> Path:
     """The assembly at WG angle ψ (deg) to STEP: the CS and WG shapes of ``parts`` themselves, the
     flexspline deformed at ψ (built once per ψ), named and coloured."""
+    if not isinstance(parts, Parts) and hasattr(parts, "export"):  # a cadquery Assembly (the old call)
+        assembly = parts
+        return write_atomic(path, lambda tmp: assembly.export(str(tmp), exportType="STEP"))
+    if not isinstance(parts, Parts):
+        raise ParameterError("parts", parts, "the Parts of swgcad.build (or a cadquery Assembly)")
     psi_deg = real_number(psi_deg, "psi_deg", -360.0, 360.0)
     leaves = [("circular_spline", parts.shapes["circular_spline"], PART_COLOURS["circular_spline"]),
               ("flexspline", parts.deformed_shape(psi_deg), PART_COLOURS["flexspline"]),
@@ -61,7 +66,7 @@ def write_stl(shape, path: str | Path, chord_mm: float = 1e-3, angular: float = 
     s = _shape(shape)
 
     def w(tmp: Path) -> None:
-        BRepMesh_IncrementalMesh(s, chord_mm, False, angular, True)
+        BRepMesh_IncrementalMesh(s, chord_mm, False, angular, False)  # no thread pool: the library may fork
         wr = StlAPI_Writer()
         wr.ASCIIMode = False
         if not wr.Write(s, str(tmp)):
@@ -86,7 +91,7 @@ def _binary_stl(verts: NDArray[np.float64], tris: NDArray[np.int64]) -> bytes:
     rec = np.zeros(len(tris), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
     rec["n"], rec["v"] = n, v
     header = b"swgcad binary STL, mm".ljust(80, b" ")
-    return header + np.uint32(len(tris)).tobytes() + rec.tobytes()
+    return header + np.array(len(tris), dtype="<u4").tobytes() + rec.tobytes()
 
 
 def write_prism_stl(loops: list[NDArray[np.float64]], height: float, path: str | Path) -> dict:
@@ -126,8 +131,31 @@ def write_part_stl(parts: Parts, name: str, path: str | Path, chord_mm: float = 
     chord_mm = _chord(chord_mm)
     if name not in parts.shapes:
         raise ParameterError("name", name, "one of " + ", ".join(parts.shapes))
+    if name == "flexspline" and parts.report.get("fs_variant") == "cup":  # not a prism: the kernel meshes it
+        return _kernel_stl(parts.shapes[name], Path(path), chord_mm)
     lp = (parts.loops(chord_mm / 4) if loops is None else loops)[name]
     return write_prism_stl(lp, parts.design.gear.face_width_mm, path)
+
+
+def _kernel_stl(shape, path: Path, chord_mm: float) -> dict:
+    """The kernel's STL of a solid that is not a prism, re-read and checked watertight."""
+    write_stl(shape, path, chord_mm)
+    tris, verts = _read_binary_stl(path)
+    if not _closed_2_manifold(tris):
+        path.unlink()
+        raise CadBuildError(f"STL of {path.name} is not watertight; try a coarser chord tolerance")
+    v = verts[tris]
+    volume = float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
+    return {"triangles": int(len(tris)), "volume_mm3": volume, "watertight": True}
+
+
+def _read_binary_stl(path: Path) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Triangles (T, 3) over merged vertices (V, 3) of a binary STL (vertices merged exactly)."""
+    data = path.read_bytes()
+    n = int(np.frombuffer(data, "<u4", 1, 80)[0])
+    rec = np.frombuffer(data, dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")], count=n, offset=84)
+    verts, inv = np.unique(rec["v"].reshape(-1, 3).astype(float), axis=0, return_inverse=True)
+    return inv.reshape(-1, 3).astype(np.int64), verts
 
 
 def _dxf_arc(msp, seg: Arc, layer: str) -> None:

@@ -31,18 +31,48 @@ from ..geometry.profile import Line, Segment
 
 __all__ = ["pnt", "segment_curve", "circle_curve", "approx_bspline", "periodic_spline", "rotated", "mirrored_x",
            "closed_wire", "reversed_wire", "planar_face", "prism", "check_valid", "write_step_shape", "write_step_assembly",
-           "polar_arc_points", "sample_curve", "face_area"]  # fmt: skip
+           "sample_curve", "face_area", "green_term"]  # fmt: skip
 
 
-def _quiet() -> None:
-    """The library is silent: OCC's messenger prints only failures (the STEP writer talks)."""
-    from OCP.Message import Message, Message_Gravity
+class _StepSession:
+    """Around one STEP write: OCC's messenger prints only failures (the writer talks on stdout)
+    and the writer's statics are ours; both are put back afterwards, so an application that
+    embeds swgcad keeps its own OCC settings."""
 
-    for printer in Message.DefaultMessenger_s().Printers():
-        printer.SetTraceLevel(Message_Gravity.Message_Fail)
+    _STATICS = (("write.step.unit", "MM"), ("write.step.schema", "AP214IS"), ("write.surfacecurve.mode", 0))
+
+    def __enter__(self):
+        from OCP.Interface import Interface_Static
+        from OCP.Message import Message, Message_Gravity
+
+        self._printers = [(pr, pr.GetTraceLevel()) for pr in Message.DefaultMessenger_s().Printers()]
+        for pr, _ in self._printers:
+            pr.SetTraceLevel(Message_Gravity.Message_Fail)
+        self._old = []
+        for key, val in self._STATICS:
+            if isinstance(val, int):
+                self._old.append((key, Interface_Static.IVal_s(key)))
+                ok = Interface_Static.SetIVal_s(key, val)
+            else:
+                self._old.append((key, Interface_Static.CVal_s(key)))
+                ok = Interface_Static.SetCVal_s(key, val)
+            if not ok:
+                self.__exit__(None, None, None)
+                raise CadBuildError(f"STEP writer: the kernel refused the setting {key} = {val}")
+        return self
+
+    def __exit__(self, *exc) -> None:
+        from OCP.Interface import Interface_Static
+
+        for key, val in getattr(self, "_old", []):
+            if isinstance(val, int):
+                Interface_Static.SetIVal_s(key, val)
+            elif val:
+                Interface_Static.SetCVal_s(key, val)
+        for pr, level in self._printers:
+            pr.SetTraceLevel(level)
 
 
-_quiet()
 _Z = gp_Dir(0, 0, 1)
 _O = gp_Pnt(0, 0, 0)
 
@@ -53,9 +83,12 @@ def pnt(p) -> gp_Pnt:
 
 def segment_curve(seg: Segment):
     """The Geom curve of a line or a three-point arc (exact)."""
-    if isinstance(seg, Line):
-        return GC_MakeSegment(pnt(seg.start), pnt(seg.end)).Value()
-    return GC_MakeArcOfCircle(pnt(seg.start), pnt(seg.mid), pnt(seg.end)).Value()
+    mk = (GC_MakeSegment(pnt(seg.start), pnt(seg.end)) if isinstance(seg, Line)
+          else GC_MakeArcOfCircle(pnt(seg.start), pnt(seg.mid), pnt(seg.end)))  # fmt: skip
+    if not mk.IsDone():
+        raise CadBuildError(f"{seg.label or 'outline'}: the kernel could not make a {type(seg).__name__.lower()} "
+                            f"from {seg.start} to {seg.end} (degenerate); check the tooth dimensions")  # fmt: skip
+    return mk.Value()
 
 
 def circle_curve(r: float, center=(0.0, 0.0)):
@@ -153,28 +186,21 @@ def check_valid(shape, what: str) -> None:
         raise CadBuildError(f"{what}: the kernel built an invalid solid; try a coarser sampling or other dimensions")
 
 
-def _step_settings() -> None:
-    """STEP AP214 in mm, without the optional 2-D parameter curves of the faces' edges (readers
-    compute them; the files are 2.7 × smaller and 20 % faster to write)."""
-    from OCP.Interface import Interface_Static
-
-    ok = (Interface_Static.SetCVal_s("write.step.unit", "MM") and Interface_Static.SetCVal_s("write.step.schema", "AP214IS")
-          and Interface_Static.SetIVal_s("write.surfacecurve.mode", 0))  # fmt: skip
-    if not ok:
-        raise CadBuildError("STEP writer: the kernel refused the unit/schema settings")
-
-
 def write_step_shape(shape, path: Path) -> None:
     """One shape to a STEP AP214 file (mm)."""
     from OCP.IFSelect import IFSelect_ReturnStatus
     from OCP.STEPControl import STEPControl_StepModelType, STEPControl_Writer
 
     w = STEPControl_Writer()  # (loads the STEP controller the settings belong to)
-    _step_settings()
-    if w.Transfer(shape, STEPControl_StepModelType.STEPControl_AsIs) != IFSelect_ReturnStatus.IFSelect_RetDone:
-        raise CadBuildError(f"STEP transfer of {path.name} failed")
-    if w.Write(str(path)) != IFSelect_ReturnStatus.IFSelect_RetDone or path.stat().st_size == 0:
-        raise CadBuildError(f"STEP write of {path.name} failed")
+    with _StepSession():
+        try:
+            status = w.Transfer(shape, STEPControl_StepModelType.STEPControl_AsIs)
+        except Exception as err:  # OCC's Standard_Failure
+            raise CadBuildError(f"STEP transfer of {path.name} failed ({err})") from err
+        if status != IFSelect_ReturnStatus.IFSelect_RetDone:
+            raise CadBuildError(f"STEP transfer of {path.name} failed")
+        if w.Write(str(path)) != IFSelect_ReturnStatus.IFSelect_RetDone or path.stat().st_size == 0:
+            raise CadBuildError(f"STEP write of {path.name} failed")
 
 
 def write_step_assembly(name: str, parts: Sequence[tuple[str, Any, tuple[float, float, float]]], path: Path) -> None:
@@ -209,33 +235,54 @@ def write_step_assembly(name: str, parts: Sequence[tuple[str, Any, tuple[float, 
         TDataStd_Name.Set_s(comp, TCollection_ExtendedString(part))
     tool.UpdateAssemblies()
     w = STEPCAFControl_Writer()
-    _step_settings()
     w.SetColorMode(True)
     w.SetNameMode(True)
-    if not w.Transfer(doc, STEPControl_StepModelType.STEPControl_AsIs):
-        raise CadBuildError(f"STEP transfer of the assembly {path.name} failed")
-    if w.Write(str(path)) != IFSelect_ReturnStatus.IFSelect_RetDone or path.stat().st_size == 0:
-        raise CadBuildError(f"STEP write of the assembly {path.name} failed")
-
-
-def polar_arc_points(r: float, a0: float, a1: float) -> tuple[tuple[float, float], ...]:
-    """Start, mid and end of the arc of radius r about the origin between polar angles Θ0, Θ1
-    (clockwise from +Y, SPEC §2)."""
-    am = 0.5 * (a0 + a1)
-    p0, pm, p1 = ((r * math.sin(a), r * math.cos(a)) for a in (a0, am, a1))
-    return p0, pm, p1
+    with _StepSession():
+        try:
+            ok = w.Transfer(doc, STEPControl_StepModelType.STEPControl_AsIs)
+        except Exception as err:  # OCC's Standard_Failure
+            raise CadBuildError(f"STEP transfer of the assembly {path.name} failed ({err})") from err
+        if not ok:
+            raise CadBuildError(f"STEP transfer of the assembly {path.name} failed")
+        if w.Write(str(path)) != IFSelect_ReturnStatus.IFSelect_RetDone or path.stat().st_size == 0:
+            raise CadBuildError(f"STEP write of the assembly {path.name} failed")
 
 
 def sample_curve(curve, chord_mm: float) -> NDArray[np.float64]:
-    """Points (N, 2) along a Geom curve from its first to its last parameter, chord deflection
-    ≤ ``chord_mm`` (OCC's quasi-uniform deflection sampler), both ends included."""
+    """Points (N, 2) along a Geom curve from its first to its last parameter, both ends included,
+    each chord within ``chord_mm`` of the curve: OCC's quasi-uniform deflection sampler, then every
+    chord whose mid-parameter point lies further than ``chord_mm`` from it is halved (the sampler
+    alone can leave a chord off by more where the curvature changes fast)."""
     from OCP.GCPnts import GCPnts_QuasiUniformDeflection
     from OCP.GeomAdaptor import GeomAdaptor_Curve
 
     s = GCPnts_QuasiUniformDeflection(GeomAdaptor_Curve(curve), float(chord_mm))
     if not s.IsDone():
         raise CadBuildError("a curve could not be sampled; try a coarser chord tolerance")
-    return np.array([(s.Value(i).X(), s.Value(i).Y()) for i in range(1, s.NbPoints() + 1)])
+    us = [s.Parameter(i) for i in range(1, s.NbPoints() + 1)]
+
+    def xy(u: float) -> tuple[float, float]:
+        p = curve.Value(u)
+        return p.X(), p.Y()
+
+    pts = [xy(u) for u in us]
+    out_u, out_p = [us[0]], [pts[0]]
+    stack = list(zip(us[1:], pts[1:]))[::-1]
+    while stack:
+        u1, p1 = stack[-1]
+        u0, p0 = out_u[-1], out_p[-1]
+        um = 0.5 * (u0 + u1)
+        pm = xy(um)
+        dx, dy = p1[0] - p0[0], p1[1] - p0[1]
+        n = math.hypot(dx, dy)
+        dev = abs(dx * (pm[1] - p0[1]) - dy * (pm[0] - p0[0])) / n if n > 0 else math.dist(pm, p0)
+        if dev > chord_mm and u1 - u0 > 1e-12 * max(1.0, abs(u1)):
+            stack.append((um, pm))  # halve this chord, then look at both halves
+        else:
+            out_u.append(u1)
+            out_p.append(p1)
+            stack.pop()
+    return np.asarray(out_p, dtype=float)
 
 
 def face_area(face) -> float:

@@ -33,7 +33,28 @@ from .cup import CUP_DEFAULTS, cup_flexspline
 __all__ = ["Parts", "build", "fs_outline", "outline_area", "CS_FIT_TOL_MM", "PART_NAMES", "PART_COLOURS"]
 
 PART_NAMES = ("flexspline", "circular_spline", "wave_generator")
-"""The one spelling of the three parts: file names, assembly names, dict keys, report labels."""
+"""The one spelling of the three parts in files, assembly names and dict keys (pictures label
+them in words: "circular spline")."""
+_OLD_KEYS = {"fs": "flexspline", "cs": "circular_spline", "wg": "wave_generator",
+             "circular spline": "circular_spline", "wave generator": "wave_generator"}  # fmt: skip
+_DEFORMED_CACHE = 8
+"""Deformed flexspline solids kept per Parts (the latest WG angles)."""
+
+
+class PartDict(dict):
+    """A dict keyed by :data:`PART_NAMES` that still answers the old keys (``fs``, ``cs``, ``wg``,
+    ``"circular spline"``) with a deprecation notice."""
+
+    def __missing__(self, key):
+        new = _OLD_KEYS.get(key)
+        if new is None or new not in self:
+            raise KeyError(key)
+        from ..params import _deprecated
+
+        _deprecated(f"part key {key!r} is deprecated, use {new!r}")
+        return self[new]
+
+
 PART_COLOURS = {"circular_spline": (0.55, 0.57, 0.60), "flexspline": (0.20, 0.45, 0.80),
                 "wave_generator": (0.90, 0.55, 0.15)}  # fmt: skip
 
@@ -50,14 +71,20 @@ def _circle_points(r: float, chord_mm: float, center=(0.0, 0.0), clockwise: bool
 def _circle_wire(r: float, center=(0.0, 0.0), clockwise: bool = True):
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire
 
-    w = BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(occ.circle_curve(r, center)).Edge()).Wire()
+    mk = BRepBuilderAPI_MakeEdge(occ.circle_curve(r, center))
+    if not mk.IsDone():
+        raise CadBuildError(f"a circle of radius {r:.6g} mm could not be made; check the diameters")
+    w = BRepBuilderAPI_MakeWire(mk.Edge()).Wire()
     return occ.reversed_wire(w) if clockwise else w
 
 
 def _curve_wire(curve, clockwise_now: bool, want_clockwise: bool):
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire
 
-    w = BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(curve).Edge()).Wire()
+    mk = BRepBuilderAPI_MakeEdge(curve)
+    if not mk.IsDone():
+        raise CadBuildError("wave generator: the cam edge could not be made; try another bearing allowance")
+    w = BRepBuilderAPI_MakeWire(mk.Edge()).Wire()
     return occ.reversed_wire(w) if clockwise_now != want_clockwise else w
 
 
@@ -142,7 +169,7 @@ class Parts:
         """Per part (outer edges, [hole edges]) as cadquery Edges, from the bottom face of the solid."""
         import cadquery as cq
 
-        out = {}
+        out = PartDict()
         for name in PART_NAMES:
             if self.report.get("fs_variant") == "cup" and name == "flexspline":
                 continue
@@ -156,7 +183,7 @@ class Parts:
         """The same solids as build123d shapes (one OCP under both), keyed by ``PART_NAMES``."""
         from .interop import to_build123d
 
-        return {name: to_build123d(self._cq(name)) for name in PART_NAMES}
+        return PartDict({name: to_build123d(self._cq(name)) for name in PART_NAMES})
 
     # ---- the drive at a WG angle
     def deformed_shape(self, psi_deg: float = 0.0):
@@ -165,6 +192,8 @@ class Parts:
         if psi_deg not in self._deformed:
             from .deformed import deformed_solid
 
+            while len(self._deformed) >= _DEFORMED_CACHE:
+                self._deformed.pop(next(iter(self._deformed)))
             self._deformed[psi_deg] = deformed_solid(
                 self.design, deformed_fs_outline(self.design, math.radians(psi_deg))
             )
@@ -182,6 +211,7 @@ class Parts:
         from OCP.gp import gp_Ax1, gp_Dir, gp_Pnt, gp_Trsf
         from OCP.TopLoc import TopLoc_Location
 
+        psi_deg = real_number(psi_deg, "psi_deg", -360.0, 360.0)
         t = gp_Trsf()
         t.SetRotation(gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), -math.radians(psi_deg))
         return self.shapes["wave_generator"].Moved(TopLoc_Location(t))

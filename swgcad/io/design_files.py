@@ -23,7 +23,7 @@ import numpy as np
 
 from .._fork import Forked
 from .._io import current_run
-from ..errors import CadBuildError, ParameterError
+from ..errors import ParameterError
 from ..params import real_number
 
 __all__ = [
@@ -174,7 +174,7 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
     :data:`~swgcad.cad.export.CHORD_MM_RANGE`; ``psi_deg`` (the WG angle of the assembly) in
     [−360, 360].  All are checked before anything is written.
     """
-    from ..cad.export import CHORD_MM_RANGE, write_dxf, write_part_stl, write_stl
+    from ..cad.export import CHORD_MM_RANGE, write_dxf, write_part_stl
     from ..cad.parts import PART_NAMES, Parts
     from ..params import save_design
     from .tables import write_cs_flank_csv, write_csv
@@ -192,22 +192,20 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Any] = {"files": [], "timings_s": {}}
-    steps = []
-    if "step" in formats:  # two children: the part files, and the deformed flexspline + the assembly
-        steps = [Forked(_write_part_steps, parts, out, parallel=parallel),
-                 Forked(_write_assembly_step, parts, out, psi_deg, parallel=parallel)]  # fmt: skip
+    steps: list[Forked] = []
     try:
+        if "step" in formats:  # two children: the part files, and the deformed flexspline + the assembly
+            steps.append(Forked(_write_part_steps, parts, out, parallel=parallel,
+                                targets=[out / f"{n}.step" for n in PART_NAMES]))  # fmt: skip
+            steps.append(Forked(_write_assembly_step, parts, out, psi_deg, parallel=parallel,
+                                targets=[out / "assembly.step"]))  # fmt: skip
         if "stl" in formats:
             t0 = time.perf_counter()
             written["stl"] = {}
-            loops = parts.loops(chord_mm / 4) if parts.report.get("fs_variant") != "cup" else None
+            loops = parts.loops(chord_mm / 4)  # sampled once for the three parts (the cup is meshed by the kernel)
             for n in PART_NAMES:
                 path = out / f"{n}.stl"
-                if n == "flexspline" and loops is None:  # the cup is not a prism: the kernel meshes it
-                    written["stl"][n] = _kernel_stl(parts, path, chord_mm, write_stl)
-                    loops = parts.loops(chord_mm / 4)
-                else:
-                    written["stl"][n] = write_part_stl(parts, n, path, chord_mm, loops)
+                written["stl"][n] = write_part_stl(parts, n, path, chord_mm, loops)
                 written["files"].append(str(path))
             written["timings_s"]["stl"] = time.perf_counter() - t0
         if "dxf" in formats:
@@ -243,18 +241,12 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
         if steps:
             written["timings_s"]["step_wait"] = time.perf_counter() - t0
     except BaseException:
+        run = current_run()
         for job in steps:
+            done = job.finished_result()  # a child that finished: its files are on disk, record them
             job.cancel()
+            if run is not None:
+                for f in (done or {}).get("files", []) if job.forked else []:
+                    run.add(Path(f))
         raise
     return written
-
-
-def _kernel_stl(parts, path: Path, chord_mm: float, write_stl) -> dict[str, Any]:
-    import trimesh
-
-    write_stl(parts.shapes["flexspline"], path, chord_mm)
-    m: Any = trimesh.load(str(path))
-    if not m.is_watertight:
-        path.unlink()
-        raise CadBuildError("STL of the cup flexspline is not watertight; try a coarser chord tolerance")
-    return {"triangles": int(len(m.faces)), "volume_mm3": float(m.volume), "watertight": True}
