@@ -35,6 +35,12 @@ import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+# The commands parallelise with processes (the optimizer's workers, the forked CAD writers); BLAS
+# threads on the solver's small arrays only spin and take a core from them.  Set before numpy
+# loads (``import swgcad`` does not load it); an explicit setting of the user's wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 from ._io import OutputRun, current_run
 from .errors import ParameterError, SwgcadError, short_repr
 from .params import (
