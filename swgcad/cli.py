@@ -690,6 +690,12 @@ def cmd_design(args: argparse.Namespace) -> int:
 
     formats = _formats(args.formats)
     bolts = _bolt_holes(args.bolt_holes) if args.bolt_holes is not None else None
+    dxf_curves = args.dxf_curves or "biarc"
+    if args.dxf_polyline:
+        if args.dxf_curves not in (None, "polyline"):
+            raise ParameterError("--dxf-polyline", f"with --dxf-curves {args.dxf_curves}", "one of the two")
+        _note("--dxf-polyline is deprecated, use --dxf-curves polyline")
+        dxf_curves = "polyline"
     design = _load(args)
     out = _out_dir(args, design)
     t0 = time.perf_counter()
@@ -712,7 +718,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     _status.line(f"exporting {', '.join(formats)} …  {time.perf_counter() - t0:.1f} s")
     chord_mm, _ = _chord_mm(args)
     written = export_all(parts, out, formats, chord_mm=chord_mm, psi_deg=args.wg_angle_deg, parallel=True,
-                         cs_as="polyline" if args.dxf_polyline else "spline")  # fmt: skip
+                         cs_as=dxf_curves)  # fmt: skip
     as_made: dict[str, object] = {}
     if cuts:  # the parts as cut by wire, beside the nominal ones
         from .cad.export import write_part_stl, write_step
@@ -739,6 +745,9 @@ def cmd_design(args: argparse.Namespace) -> int:
         ("circular_spline", f"volume {r['cs_volume_mm3']:.3f} mm3, OD {r['cs_outer_diameter_mm']:.3f} mm"),
         ("circular_spline flank", f"B-spline, max deviation {r['cs_fit_max_dev_um']:.4f} µm from the conjugate points"),
         ("wave_generator", f"volume {r['wg_volume_mm3']:.3f} mm3, bearing {r['wg_bearing_mm']:.3f} mm"),
+        *([("outlines.dxf", f"CS flanks and cam as {written['dxf']['curves']}, within "
+                            f"{written['dxf']['cs_flank_from_conjugate_points_um_max']:.3f} µm of the conjugate points")]
+          if "dxf" in written else []),  # fmt: skip
         ("files", f"{len(written['files'])} in {out}"),
         ("time", f"{time.perf_counter() - t0:.1f} s"),
     ]
@@ -1008,6 +1017,76 @@ def cmd_strength(args: argparse.Namespace) -> int:
 ARCSEC_PER_RAD = 180 / math.pi * 3600
 
 
+# --------------------------------------------------------------------------- study
+def _int_list(flag: str, lo: int, hi: int) -> Callable[[str], list[int]]:
+    def parse(text: str) -> list[int]:
+        allowed = f"is not allowed: a comma list of whole numbers in [{lo}, {hi}], like 14,17,20"
+        try:
+            vals = [int(t) for t in text.split(",")]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{_show(text)} {allowed}") from None
+        if not vals or any(not lo <= v <= hi for v in vals) or len(set(vals)) != len(vals):
+            raise argparse.ArgumentTypeError(f"{_show(text)} {allowed}")
+        return vals
+
+    return parse
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    """A design study on Dask (swgcad.study): the Parquet table, and for the catalogue one TOML
+    per cell and the heat maps."""
+    from .study import catalogue_study, load_study, run_study
+
+    if args.study == "catalogue":
+        kw = {k: getattr(args, k) for k in ("sizes", "ratios") if getattr(args, k) is not None}
+        study = catalogue_study(**kw)
+    else:
+        if args.sizes is not None or args.ratios is not None:
+            raise ParameterError("--sizes" if args.sizes is not None else "--ratios", args.sizes or args.ratios,
+                                 "only with the catalogue preset (swgcad study catalogue)")  # fmt: skip
+        study = load_study(check_path(args.study, "study file"))
+    run = current_run()
+    if run is not None:
+        run.design = study.name
+    out = check_path(args.out, "--out") if args.out is not None else Path("out") / study.name
+    bar = None
+    if _status.enabled:
+        from tqdm import tqdm
+
+        bar = tqdm(total=study.n, file=sys.stderr, unit="design", desc=study.name[:30], dynamic_ncols=True)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.n = done
+            bar.refresh()
+
+    try:
+        res = run_study(study, out, scheduler=args.scheduler, workers=args.workers, timeout_s=args.timeout_s,
+                        serial=args.serial, retry_failed=args.retry_failed, progress=progress)  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    files = list(res.files)
+    if study.method == "catalogue":
+        from .io.study_files import write_heatmaps
+        from .study import CATALOGUE_METRICS, catalogue_grids, read_rows, write_cells
+
+        rows = list(read_rows(out).values())
+        files += write_cells(rows, out / "cells")
+        sizes, ratios, grids = catalogue_grids(rows)
+        st = {"study": study.name, "base": study.base.name, "cells": f"{len(sizes)}x{len(ratios)}",
+              **{f"optimize.{k}": v for k, v in study.tasks["optimize"].items()},
+              **{f"strength.{k}": v for k, v in study.tasks["strength"].items()},
+              "summary.n_psi": study.tasks["summary"]["n_psi"]}  # fmt: skip
+        files += write_heatmaps(grids, sizes, ratios, CATALOGUE_METRICS, out, st)
+    print(f"study {study.name}: {res.n} designs ({study.method}; {', '.join(study.compute)}) -> {res.path}")
+    print(f"  {res.skipped} already in the table, {res.ran} computed on {res.scheduler}"
+          f"{f' ({res.workers} workers)' if res.workers else ''} in {res.elapsed_s:.1f} s; "
+          f"{res.failed} failed (see the error column)")  # fmt: skip
+    print(f"  files: {len(files)} in {out}")
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- main
 def _epilog() -> str:
     return "exit status:\n" + "\n".join(f"  {code:>3}  {what}" for code, what in EXIT_CODES.items())
@@ -1078,7 +1157,10 @@ def build_parser() -> argparse.ArgumentParser:
     sd.add_argument("--wg-angle-deg", "--wg-angle", type=_float_flag(-360.0, 360.0), default=0.0, action=_Renamed,
                     old=("--wg-angle",), metavar="DEG",
                     help="WG angle of the assembly, deg, -360 to 360 (default 0; --wg-angle: the old flag)")  # fmt: skip
-    sd.add_argument("--dxf-polyline", action="store_true", help="CS flanks in the DXF as fine polylines, not SPLINE")
+    sd.add_argument("--dxf-curves", choices=["biarc", "spline", "polyline"], default=None,
+                    help="how outlines.dxf draws the CS flanks and the cam: biarc (default: G1 arcs and lines within "
+                         "0.5 µm, what wire-EDM CAM reads), spline (cubic SPLINE within 0.5 µm) or polyline")  # fmt: skip
+    sd.add_argument("--dxf-polyline", action="store_true", help="the old spelling of --dxf-curves polyline")
     _fillet_args(sd)
     _process_args(sd)
     sd.set_defaults(func=cmd_design)
@@ -1146,6 +1228,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _fillet_args(sg)
     sg.set_defaults(func=cmd_strength)
+    sy = sub.add_parser("study", help="a design study on Dask: a sweep, a Latin hypercube, a list or the catalogue "
+                        "(Parquet table; a rerun resumes)")  # fmt: skip
+    sy.add_argument("study", metavar="STUDY", help="a study file (.toml; see studies/), or catalogue (the preset)")
+    sy.add_argument("--out", metavar="DIR", default=None, help="output directory (default: out/<study name>)")
+    sy.add_argument("--scheduler", metavar="ADDR", default=None,
+                    help="a running Dask scheduler, tcp://host:8786 (default: an embedded LocalCluster)")  # fmt: skip
+    sy.add_argument("--timeout-s", type=_float_flag(0.1, 3600.0), default=10.0, metavar="S",
+                    help="how long to wait for --scheduler to answer, s (default 10)")  # fmt: skip
+    sy.add_argument("--workers", type=_int_flag(1, 1024), default=None, metavar="N",
+                    help="LocalCluster worker processes, 1 to 1024 (default: the study's, else one per core)")  # fmt: skip
+    sy.add_argument("--serial", action="store_true", help="compute in this process, without Dask")
+    sy.add_argument("--retry-failed", action="store_true", help="compute the designs whose rows failed again")
+    sy.add_argument("--sizes", type=_int_list("--sizes", 5, 500), default=None, metavar="LIST",
+                    help="catalogue: size classes (default 14,17,20,25,32,40,50)")  # fmt: skip
+    sy.add_argument("--ratios", type=_int_list("--ratios", 10, 2500), default=None, metavar="LIST",
+                    help="catalogue: ratios (default 50,80,100,120,160)")  # fmt: skip
+    sy.set_defaults(func=cmd_study)
     return p
 
 
