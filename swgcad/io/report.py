@@ -187,7 +187,7 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
 def _brief(a) -> dict[str, Any]:
     s = a.settings
     keys = ("design", "cs_definition", "mapping", "wg_shape", "evaluation_mapping", "evaluation_wg_shape",
-            "flank_allowance_um", "n_psi", "n_grid", "n_s")  # fmt: skip
+            "flank_allowance_um", "n_psi", "n_grid", "n_s", "clear_tol_um")  # fmt: skip
     return {k: s[k] for k in keys if k in s}
 
 
