@@ -1,0 +1,326 @@
+"""Meshing per section of a cup flexspline, and the longitudinal tooth modification that keeps every
+section clear.
+
+The coning (:mod:`swgcad.geometry.cup`) gives each section z of the face its deflection
+u(z) = f(z)·u0.  The circular spline is one prism, designed at one section (``design_at``, default
+the WG bearing's plane, f = 1: the design's own CS).  Each section is then a plane drive: the FS
+tooth of that section moved by the kinematics of deflection u(z) against that one CS, measured by
+the one signed clearance (:func:`swgcad.analysis.backlash.backlash`).  A ring flexspline (coning
+``none``) gives identical sections.
+
+A longitudinal modification (:class:`Modification`) changes the FS tooth along the face as
+polynomials in ζ = (z − z_wg)/b (ζ > 0 toward the open end), in units of m:
+``thickness`` — the pitch tooth thickness (a taper c1·ζ, crowning c2·ζ²), and ``addendum``.
+:func:`compensate` sizes one: an addendum taper that holds the tip's depth at the major axis — so
+h_e — at its design value on every section (exact for linear coning), and a thickness crowning
+fitted below the thickness that brings each section's smallest clearance to zero, so that every
+section is clear and the one where the fit is tightest is in contact.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ParameterError
+from ..geometry._frozen import freeze
+from ..geometry.cup import Coning, coning
+from ..meshing.cs import CsCurve, cs_curve
+from ..params import Design, real_number
+from ..tolerances import tolerances
+from .backlash import backlash, check_count
+
+THICKNESS_SHAPES = ("relief", "crowning", "taper", "sections")
+
+__all__ = [
+    "THICKNESS_SHAPES",
+    "Modification",
+    "SectionAnalysis",
+    "section_designs",
+    "sections",
+    "compensate",
+    "section_positions",
+]
+
+
+@dataclass(frozen=True)
+class Modification:
+    """Longitudinal FS tooth modification: Δ(pitch thickness) and Δ(addendum), both in units of m,
+    as polynomial coefficients in ζ = (z − z_wg)/b, lowest power first."""
+
+    thickness: tuple[float, ...] = ()
+    addendum: tuple[float, ...] = ()
+    relief: float = 0.0  # Δ(pitch thickness) += relief·|ζ|: end relief at both ends (negative thins)
+    table: tuple[tuple[float, float], ...] = ()  # (ζ, Δ thickness) per section, linear between
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "relief", real_number(self.relief, "modification.relief", -1.0, 1.0))
+        rows = tuple((real_number(a, "modification.table ζ", -1.0, 1.0), real_number(b, "modification.table Δs", -1.0, 1.0))
+                     for a, b in self.table)  # fmt: skip
+        if any(b[0] <= a[0] for a, b in zip(rows, rows[1:])):
+            raise ParameterError("modification.table", self.table, "(ζ, Δs) rows with ζ increasing")
+        object.__setattr__(self, "table", rows)
+        for name in ("thickness", "addendum"):
+            val = getattr(self, name)
+            if isinstance(val, (str, bytes)) or not isinstance(val, Sequence) or len(val) > 4:
+                raise ParameterError(f"modification.{name}", val, "up to 4 polynomial coefficients in ζ, units of m")
+            object.__setattr__(self, name, tuple(real_number(v, f"modification.{name}", -1.0, 1.0) for v in val))
+
+    @staticmethod
+    def _poly(c: tuple[float, ...], zeta: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(np.polynomial.polynomial.polyval(zeta, c) if c else np.zeros_like(zeta), dtype=np.float64)
+
+    def d_thickness(self, zeta: Any) -> NDArray[np.float64]:
+        zeta = np.asarray(zeta, dtype=float)
+        out = self._poly(self.thickness, zeta) + self.relief * np.abs(zeta)
+        if self.table:
+            t = np.array(self.table)
+            out = out + np.interp(zeta, t[:, 0], t[:, 1])
+        return out
+
+    def d_addendum(self, zeta: Any) -> NDArray[np.float64]:
+        return self._poly(self.addendum, np.asarray(zeta, dtype=float))
+
+    @property
+    def is_zero(self) -> bool:
+        return not any(self.thickness) and not any(self.addendum) and not self.relief and not self.table
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"thickness_coeffs_m": list(self.thickness), "end_relief_m": self.relief,
+                "addendum_coeffs_m": list(self.addendum),
+                "table_zeta_dthickness_m": [list(r) for r in self.table],
+                "form": "d_thickness = poly(thickness, zeta) + end_relief*|zeta|; d_addendum = poly(addendum, zeta)",
+                "variable": "zeta = (z - z_wg)/b, toward the open end"}  # fmt: skip
+
+
+def section_positions(con: Coning, n_sections: int) -> NDArray[np.float64]:
+    """``n_sections`` axial positions from the rear of the face to the open end, mm."""
+    n = check_count("n_sections", n_sections, 1, 201)
+    cg = con.cup
+    return np.array([cg.z_wg]) if n == 1 else np.linspace(cg.z_rear, cg.z_open, n)
+
+
+def section_designs(design: Design, con: Coning, z: NDArray[np.float64],
+                    modification: Modification | None = None) -> list[Design]:  # fmt: skip
+    """The plane drive of each section z: deflection u(z) and the modified FS tooth."""
+    mod = modification or Modification()
+    f = con.at(z)
+    zeta = (np.asarray(z) - con.cup.z_wg) / con.cup.face_width
+    dc = design.wave_generator.deflection_coeff
+    out = []
+    for fk, ds, da in zip(f, mod.d_thickness(zeta), mod.d_addendum(zeta)):
+        ch: dict[str, Any] = {"wave_generator.deflection_coeff": dc * float(fk)}
+        if ds:
+            ch["tooth.pitch_thickness"] = design.tooth.pitch_thickness + float(ds)
+        if da:  # the tip moves, the root stays: h_f = (h_a* + c*)·m, so y_p and r_m, are kept
+            ch["tooth.addendum"] = design.tooth.addendum + float(da)
+            ch["tooth.clearance"] = design.tooth.clearance - float(da)
+        out.append(design.with_(**ch))
+    return out
+
+
+@dataclass(frozen=True)
+class SectionAnalysis:
+    """Backlash of every section of the face against one CS.
+
+    z : (N,) section positions, mm from the diaphragm's mid-plane; zeta = (z − z_wg)/b
+    factor : (N,) u(z)/u0; tilt_rad : (N,) du/dz
+    psi : (W,) WG angles; J : (N, W) the smallest clearance over the engaged teeth, both flanks, mm
+    j_min : (N,) the section's smallest clearance over every WG angle (refined), mm
+    effective_height : (N,) h_e of each section, mm
+    interferes : (N,) j_min < −ε;  lost_contact : (N,) no flank within the contact tolerance at any ψ
+    """
+
+    z: NDArray[np.float64]
+    zeta: NDArray[np.float64]
+    factor: NDArray[np.float64]
+    tilt_rad: NDArray[np.float64]
+    psi: NDArray[np.float64]
+    J: NDArray[np.float64]
+    j_min: NDArray[np.float64]
+    effective_height: NDArray[np.float64]
+    interferes: NDArray[np.bool_]
+    lost_contact: NDArray[np.bool_]
+    modification: Modification
+    clear_mm: float
+    contact_mm: float
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freeze(self)
+
+    @property
+    def any_interference(self) -> bool:
+        return bool(self.interferes.any())
+
+    @property
+    def worst(self) -> tuple[float, float]:
+        """(smallest clearance over the face, mm; its section z, mm)."""
+        k = int(np.argmin(self.j_min))
+        return float(self.j_min[k]), float(self.z[k])
+
+    def verdict(self) -> str:
+        if self.any_interference:
+            return "INTERFERENCE"
+        if self.lost_contact.any():
+            return "clear, contact lost at some sections"
+        return "clear, every section in contact"
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "verdict": self.verdict(),
+            "sections": [
+                {
+                    "z_mm": float(z),
+                    "zeta": float(ze),
+                    "deflection_factor": float(f),
+                    "tilt_mrad": float(t) * 1e3,
+                    "j_min_um": float(j) * 1e3,
+                    "effective_height_mm": float(h),
+                    "interferes": bool(i),
+                    "lost_contact": bool(lc),
+                }
+                for z, ze, f, t, j, h, i, lc in zip(
+                    self.z,
+                    self.zeta,
+                    self.factor,
+                    self.tilt_rad,
+                    self.j_min,
+                    self.effective_height,
+                    self.interferes,
+                    self.lost_contact,
+                )
+            ],  # fmt: skip
+            "min_effective_height_mm": float(self.effective_height.min()),
+            "modification": self.modification.as_dict(),
+            "settings": dict(self.settings),
+        }
+
+
+def _coning_of(design: Design, cup: Any, model: str | Coning) -> Coning:
+    return model if isinstance(model, Coning) else coning(design, cup, model=model)
+
+
+def _cs_at(design: Design, con: Coning, design_at: float | None) -> tuple[CsCurve, float]:
+    """The one CS: designed at ζ = ``design_at`` (None: the WG plane, the design's own CS)."""
+    if design_at is None:
+        return cs_curve(design), con.cup.z_wg
+    zeta = real_number(design_at, "design_at (ζ of the CS design section)", -1.0, 1.0)
+    z = con.cup.z_wg + zeta * con.cup.face_width
+    if not con.cup.z_rear - 1e-9 <= z <= con.cup.z_open + 1e-9:
+        raise ParameterError("design_at", design_at, "a section on the face: ζ between the rear and the open end")
+    return cs_curve(section_designs(design, con, np.array([z]))[0]), z
+
+
+def sections(design: Design, cup: Any = None, *, model: str | Coning = "linear", n_sections: int = 11,
+             modification: Modification | None = None, cs: CsCurve | None = None, design_at: float | None = None,
+             n_psi: int = 360, n_grid: int = 181) -> SectionAnalysis:  # fmt: skip
+    """Backlash at ``n_sections`` sections of the cup's face (module docstring).  ``cup``: the
+    proportions (:data:`swgcad.geometry.cup.CUP_DEFAULTS`); ``model``: the coning model or a
+    :class:`Coning`; ``cs``: the one CS (default designed at ``design_at``)."""
+    con = _coning_of(design, cup, model)
+    mod = modification or Modification()
+    if not isinstance(mod, Modification):
+        raise ParameterError("modification", mod, "a swgcad Modification")
+    z_cs = None
+    if cs is None:
+        cs, z_cs = _cs_at(design, con, design_at)
+    z = section_positions(con, n_sections)
+    designs = section_designs(design, con, z, mod)
+    tol = tolerances(design)
+    J, jmin, he = [], [], []
+    psi = np.zeros(0)
+    for d in designs:
+        b = backlash(d, cs=cs, n_psi=n_psi, n_grid=n_grid, detail=False)
+        psi = b.psi
+        J.append(b.J)
+        jmin.append(b.j_min)
+        he.append(d.r_m + d.u0 + d.y_p + d.h_a - cs.r_tip)  # h_e against the one CS (SPEC.md §6)
+    Ja = np.array(J)
+    jm = np.array(jmin)
+    zeta = (z - con.cup.z_wg) / con.cup.face_width
+    settings = {**con.settings, **cs.settings, "n_sections": int(len(z)), "n_psi": n_psi, "n_grid": n_grid,
+                "cs_design_section_z_mm": z_cs, "modification": mod.as_dict(),
+                "section_model": "each section a plane drive of deflection u(z) against the one CS prism"}  # fmt: skip
+    return SectionAnalysis(z, zeta, con.at(z), con.tilt(z), psi, Ja, jm, np.array(he), jm < -tol.clear_mm,
+                           Ja.min(axis=1) > tol.contact_mm, mod, tol.clear_mm, tol.contact_mm, settings)  # fmt: skip
+
+
+def _thickness_for_zero(design: Design, cs: CsCurve, target: float, n_grid: int, tol_mm: float) -> float:
+    """Δ(pitch thickness), units of m, that brings the section's smallest clearance to ``target``:
+    j_min(Δs) falls as the tooth thickens, with kinks where the contact moves between the tooth's
+    features, so the root is bracketed and found by Brent's method."""
+    from scipy.optimize import brentq
+
+    m = design.gear.module_mm
+    base = design.tooth.pitch_thickness
+
+    def g(ds: float) -> float:
+        if not 0.0 < base + ds < math.pi:
+            raise ParameterError("compensate", f"a pitch thickness of {base + ds:.4g}·m",
+                                 "a thickness change that keeps the tooth between 0 and π·m: the coning is too "
+                                 "large for this tooth")  # fmt: skip
+        d = design if ds == 0 else design.with_(**{"tooth.pitch_thickness": base + ds})
+        return backlash(d, cs=cs, n_psi=36, n_grid=n_grid, detail=False).j_min - target
+
+    slope = -0.5 * m * math.cos(math.radians(design.tooth.profile_angle_deg))  # dj/dΔs of a flank offset
+    g0 = g(0.0)
+    if abs(g0) <= tol_mm:
+        return 0.0
+    step = -g0 / slope
+    a = 0.0
+    for _ in range(12):
+        b_ = a + step
+        gb = g(b_)
+        if gb * g0 <= 0:
+            lo, hi = sorted((a, b_))
+            return float(brentq(g, lo, hi, xtol=tol_mm / abs(slope), rtol=1e-12))
+        a, step = b_, 2 * step
+    raise ParameterError("compensate", f"section j_min {g0 * 1e3 + target * 1e3:.3f} µm",
+                         "a thickness change that brings it to zero")  # fmt: skip
+
+
+def compensate(design: Design, cup: Any = None, *, model: str | Coning = "linear", n_sections: int = 11,
+               shape: str = "relief", addendum: bool = True, cs: CsCurve | None = None,
+               design_at: float | None = None, n_grid: int = 181) -> Modification:  # fmt: skip
+    """A longitudinal modification that keeps every section of the face clear with the largest
+    h_e over the face (module docstring).  ``crowning``: the thickness a quadratic in ζ (else
+    h_e over the face (module docstring).  ``shape`` of the thickness change over ζ: ``relief``
+    (a + b·ζ + c·|ζ|: end relief, the shape the coning asks for when the CS is designed inside the
+    face), ``crowning`` (a + b·ζ + c·ζ²) or ``taper`` (a + b·ζ); ``addendum``: the addendum taper
+    holding h_e (else the addendum is kept); ``sections``: the thickness each section needs, linear
+    between the sections (exact at every section)."""
+    if shape not in THICKNESS_SHAPES:
+        raise ParameterError("shape", shape, "one of " + ", ".join(THICKNESS_SHAPES))
+    con = _coning_of(design, cup, model)
+    if cs is None:
+        cs, _ = _cs_at(design, con, design_at)
+    z = section_positions(con, n_sections)
+    zeta = (z - con.cup.z_wg) / con.cup.face_width
+    f = con.at(z)
+    m = design.gear.module_mm
+    u0 = design.wave_generator.deflection_coeff * m
+    add: tuple[float, ...] = ()
+    if addendum:  # Δh_a(ζ) = −(u(ζ) − u0)/m, fitted (exact when u is linear in z)
+        deg = 1 if con.model in ("linear", "none") else 2
+        add = tuple(float(c) for c in np.polynomial.polynomial.polyfit(zeta, -(f - 1) * u0 / m, deg))
+        if not any(abs(c) > 1e-12 for c in add):
+            add = ()
+    tol = tolerances(design)
+    base_mod = Modification((), add)
+    designs = section_designs(design, con, z, base_mod)
+    need = np.array([_thickness_for_zero(d, cs, 0.0, n_grid, 0.1 * tol.clear_mm) for d in designs])
+    if shape == "sections":
+        return Modification((), add, 0.0, tuple((float(a), float(b)) for a, b in zip(zeta, need)))
+    cols = [np.ones_like(zeta), zeta] + {"relief": [np.abs(zeta)], "crowning": [zeta**2], "taper": []}[shape]
+    A = np.stack(cols[: max(1, min(len(cols), len(z)))], axis=1)
+    c = np.linalg.lstsq(A, need, rcond=None)[0]
+    c[0] -= max(0.0, float(np.max(A @ c - need)))  # never thicker than a section allows
+    if shape == "relief" and len(c) == 3:
+        return Modification((float(c[0]), float(c[1])), add, float(c[2]))
+    return Modification(tuple(float(v) for v in c), add)
