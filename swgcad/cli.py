@@ -1075,9 +1075,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         files += write_cells(rows, out / "cells")
         sizes, ratios, grids = catalogue_grids(rows)
         st = {"study": study.name, "base": study.base.name, "cells": f"{len(sizes)}x{len(ratios)}",
-              **{f"optimize.{k}": v for k, v in study.tasks["optimize"].items()},
-              **{f"strength.{k}": v for k, v in study.tasks["strength"].items()},
-              "summary.n_psi": study.tasks["summary"]["n_psi"]}  # fmt: skip
+              **{f"{t}.{k}": v for t, kv in study.tasks.items() for k, v in kv.items()}}  # fmt: skip
         files += write_heatmaps(grids, sizes, ratios, CATALOGUE_METRICS, out, st)
     print(f"study {study.name}: {res.n} designs ({study.method}; {', '.join(study.compute)}) -> {res.path}")
     print(f"  {res.skipped} already in the table, {res.ran} computed on {res.scheduler}"

@@ -47,8 +47,7 @@ def plot_heatmap(values: NDArray[np.float64], sizes: Sequence[int], ratios: Sequ
     else:
         lo, hi = 0.0, 1.0
     masked = np.ma.masked_invalid(v)
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("white")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="white")
     im = ax.imshow(masked, cmap=cmap, vmin=lo, vmax=hi, aspect="auto", origin="lower")
     for i in range(len(sizes)):
         for j in range(len(ratios)):

@@ -89,6 +89,14 @@ def connect(scheduler: str | None, *, workers: int | None = None, timeout_s: flo
         raise ParameterError("--scheduler", scheduler, f"a Dask scheduler that answers within {timeout_s:g} s "
                              f"(none did: {type(err).__name__}); start one with `dask scheduler`") from None  # fmt: skip
     n = len(client.scheduler_info(n_workers=-1).get("workers", {}))
+    if n == 0:  # tasks would wait for ever
+        try:
+            client.wait_for_workers(1, timeout=timeout_s)
+        except (OSError, TimeoutError):
+            client.close()
+            raise ParameterError("--scheduler", scheduler, f"a scheduler with at least one worker (none joined within "
+                                 f"{timeout_s:g} s); start one with `dask worker {scheduler}`") from None  # fmt: skip
+        n = len(client.scheduler_info(n_workers=-1).get("workers", {}))
     return client, None, n
 
 
@@ -127,9 +135,9 @@ def _distributed(client, jobs: Sequence[Job], in_flight: int) -> Iterator[dict[s
             submit()
             for new in set(pending) - before:
                 ac.add(new)
-    finally:
-        for fut in pending:
-            fut.cancel()
+    finally:  # interrupted, or done: nothing of ours stays queued on the cluster
+        if pending:
+            client.cancel(list(pending))
 
 
 def _lost(job: Job, err: BaseException) -> dict[str, Any]:
@@ -142,7 +150,8 @@ def _lost(job: Job, err: BaseException) -> dict[str, Any]:
 def run_study(study: Study | str | Path, out: str | Path, *, scheduler: str | None = None,
               workers: int | None = None, timeout_s: float = 10.0, serial: bool = False,
               retry_failed: bool = False, progress: Callable[[int, int], None] | None = None,
-              flush_every: int | None = None, flush_s: float = 10.0, in_flight: int | None = None) -> StudyResult:  # fmt: skip
+              flush_every: int | None = None, flush_s: float = 10.0, in_flight: int | None = None,
+              client: Any = None) -> StudyResult:  # fmt: skip
     """Run ``study`` (a :class:`Study` or a study file) into the folder ``out`` (module docstring).
 
     Parameters
@@ -156,6 +165,8 @@ def run_study(study: Study | str | Path, out: str | Path, *, scheduler: str | No
     flush_every, flush_s : a part file is written every ``flush_every`` rows (default about 2 %
         of the study, 1 to 200) or ``flush_s`` seconds, whichever comes first
     in_flight : most tasks submitted at once (default 4 per worker, at least 16)
+    client : a ``distributed.Client`` to use (kept open: several studies can share a cluster);
+        ``scheduler`` and ``workers`` are then not used
     """
     t0 = time.perf_counter()
     if not isinstance(study, Study):
@@ -176,14 +187,18 @@ def run_study(study: Study | str | Path, out: str | Path, *, scheduler: str | No
     total = len(jobs)
     every = flush_every if flush_every is not None else min(200, max(1, total // 50))
     meta = study.settings()
-    client = cluster = None
+    own = client is None
+    cluster = None
     n_workers = 0
     label = "serial" if serial else "none (nothing to compute)"
     files: list[Path] = []
     try:
-        if todo and not serial:
+        if todo and not serial and client is None:
             client, cluster, n_workers = connect(scheduler, workers=workers or study.workers, timeout_s=timeout_s)
             label = scheduler or "local"
+        elif todo and not serial:
+            n_workers = len(client.scheduler_info(n_workers=-1).get("workers", {}))
+            label = str(client.scheduler.address)
         meta["run"] = {"scheduler": label, "workers": n_workers}
         if progress is not None:
             progress(skipped, total)
@@ -208,10 +223,13 @@ def run_study(study: Study | str | Path, out: str | Path, *, scheduler: str | No
                     seq += 1
                     buffer, last = [], time.monotonic()
         finally:  # an interruption keeps every completed row
+            close = getattr(rows, "close", None)
+            if close is not None:  # cancel the queued tasks now, while the client is open
+                close()
             write_part(out, buffer, seq)
             files.append(consolidate(out, [j.key for j in jobs], meta)[0])
     finally:
-        if client is not None:
+        if own and client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
