@@ -296,8 +296,12 @@ def test_dxf_rereads_as_one_closed_outline_per_ring(parts, exported):
     cs = [e for e in msp.query("LINE ARC SPLINE") if e.dxf.layer == "CS"]
     loops = _loops(cs)
     assert len(loops) == 1 and loops[0][1]
-    assert sum(1 for e in cs if e.dxftype() == "SPLINE") == 2 * d.gear.z_circ
-    assert len(msp.query("CIRCLE")) == 2  # FS bore, CS outer diameter
+    assert not any(e.dxftype() == "SPLINE" for e in cs)  # the flanks are biarcs by default
+    assert sum(1 for e in cs if e.dxftype() == "ARC") >= 2 * d.gear.z_circ * 8
+    wg = [e for e in msp.query("LINE ARC") if e.dxf.layer == "WG"]
+    loops = _loops(wg)
+    assert len(loops) == 1 and loops[0][1]  # the cam: one closed G1 chain
+    assert len(msp.query("CIRCLE")) == 3  # FS bore, CS outer diameter, WG shaft bore
 
 
 def test_to_build123d_view(parts):
@@ -411,3 +415,28 @@ def test_dxf_polyline_option(parts, tmp_path):
     cs = [e for e in msp if e.dxf.layer == "CS"]
     assert not any(e.dxftype() == "SPLINE" for e in cs)
     assert sum(1 for e in cs if e.dxftype() == "LWPOLYLINE") == 2 * parts.design.gear.z_circ
+    write_dxf(parts, tmp_path / "s.dxf", cs_as="spline")
+    msp = ezdxf.readfile(str(tmp_path / "s.dxf")).modelspace()
+    splines = [e for e in msp if e.dxftype() == "SPLINE"]
+    assert len(splines) == 2 * parts.design.gear.z_circ + 1  # the flanks and the cam
+    assert {e.dxf.degree for e in splines} == {3}  # cubic: what CAM systems read
+    from swgcad.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="dxf_curves"):
+        write_dxf(parts, tmp_path / "x.dxf", cs_as="nurbs")
+    assert not (tmp_path / "x.dxf").exists()
+
+
+def test_cli_dxf_curves_flag(tmp_path, capsys):
+    from swgcad.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(
+            ["design", "--preset", "paper-initial", "--formats", "dxf", "--dxf-curves", "arcs", "--out", str(tmp_path)]
+        )
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--dxf-curves" in err and "biarc" in err
+    assert main(["design", "--preset", "paper-initial", "--formats", "dxf", "--dxf-polyline", "--dxf-curves",
+                 "spline", "--out", str(tmp_path)]) == 2  # fmt: skip
+    assert capsys.readouterr().err.count("\n") == 1

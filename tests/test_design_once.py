@@ -119,7 +119,7 @@ def test_a_solve_passed_to_build_is_what_the_csv_and_the_dxf_use(tmp_path):
     assert len(own.flank) != len(default.flank)
     parts = build(d, cs=own, parallel=False)
     assert parts.conjugate is own
-    export_all(parts, tmp_path, ("dxf",), parallel=False)
+    export_all(parts, tmp_path, ("dxf",), parallel=False, cs_as="spline")
     rows = [r for r in (tmp_path / "cs_flank.csv").read_text().splitlines() if r and not r.startswith("#")]
     assert len(rows) - 1 == len(own.flank)  # header + one row per flank point of the solve given
     xy = np.array([[float(v) for v in r.split(",")[:2]] for r in rows[1:]])

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,7 +23,7 @@ from . import occ
 from .parts import PART_COLOURS, Parts
 
 __all__ = ["write_step", "write_stl", "write_prism_stl", "write_part_stl", "write_dxf", "write_assembly_step",
-           "CHORD_MM_RANGE"]  # fmt: skip
+           "CHORD_MM_RANGE", "DXF_CURVES", "DXF_TOL_MM"]  # fmt: skip
 
 CHORD_MM_RANGE = (1e-5, 1.0)
 """Chord tolerances accepted by the mesh and drawing writers, mm (0.01 µm to 1 mm)."""
@@ -36,9 +37,16 @@ def _shape(shape):
     return getattr(shape, "wrapped", shape)  # a cadquery/build123d object or an OCP shape
 
 
-def write_step(shape, path: str | Path) -> Path:
-    """One part (an OCP shape, or a cadquery/build123d object) to STEP AP214, mm."""
-    return write_atomic(path, lambda tmp: occ.write_step_shape(_shape(shape), tmp))
+def write_step(shape, path: str | Path, name: str | None = None,
+               colour: tuple[float, float, float] | None = None) -> Path:  # fmt: skip
+    """One part (an OCP shape, or a cadquery/build123d object) to STEP AP214, mm, its product
+    named ``name`` (default: the file name without ``.step``; a part of :data:`PART_NAMES` gets
+    its colour of :data:`PART_COLOURS` unless ``colour`` is given)."""
+    name = Path(path).stem if name is None else name
+    if not isinstance(name, str) or not name or len(name) > 200 or any(ord(c) < 32 for c in name):
+        raise ParameterError("name", name, "a product name of 1 to 200 printable characters")
+    rgb = PART_COLOURS.get(name) if colour is None else colour
+    return write_atomic(path, lambda tmp: occ.write_step_shape(_shape(shape), tmp, name, rgb))
 
 
 def write_assembly_step(parts: Parts, path: str | Path, psi_deg: float = 0.0) -> Path:
@@ -165,18 +173,138 @@ def _dxf_arc(msp, seg: Arc, layer: str) -> None:
     msp.add_arc(seg.center, seg.radius, start, end, dxfattribs={"layer": layer})
 
 
-def write_dxf(parts: Parts, path: str | Path, cs_as: str = "spline", polyline_tol_mm: float = 1e-4) -> Path:
-    """2-D outlines of FS and CS (one closed outline per ring, plus the bores and bolt holes).
+DXF_CURVES = ("biarc", "spline", "polyline")
+"""How the DXF draws the CS flanks and the cam: G1 arcs and lines (default, what wire-EDM CAM
+reads), cubic B-splines, or polylines."""
+DXF_TOL_MM = 5e-4
+"""The DXF's stated tolerance (0.5 µm): the CS flanks' arcs or cubic splines lie within it of the
+conjugate points (the fit to the solid's flank B-spline gets what the B-spline's own deviation
+leaves), the cam's within it of the solid's cam.  Measured and reported by :func:`write_dxf`."""
+_DXF_SAMPLES_PER_SPAN = 4
+"""Points per knot span of a B-spline handed to the biarc fit (at least 200 per curve)."""
 
-    FS: ARC and LINE entities (the DCA is exactly arcs and lines).  CS flanks: SPLINE (the
-    fitted B-spline, its poles turned pitch by pitch) or, with ``cs_as="polyline"``, polylines
-    with chord error below ``polyline_tol_mm``.
+
+def _curve_samples(curve, closed: bool, least: int = 200) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Points and tangents (N, 2) of a Geom B-spline, uniform in parameter, ``_DXF_SAMPLES_PER_SPAN``
+    per knot span and at least ``least`` (the last point repeats the first when ``closed``)."""
+    from OCP.gp import gp_Pnt, gp_Vec
+
+    u0, u1 = curve.FirstParameter(), curve.LastParameter()
+    n = max(least, _DXF_SAMPLES_PER_SPAN * (curve.NbKnots() - 1)) + 1
+    us = np.linspace(u0, u1, n)
+    P, T = np.empty((n, 2)), np.empty((n, 2))
+    p, v = gp_Pnt(), gp_Vec()
+    for i, u in enumerate(us):
+        curve.D1(float(u), p, v)
+        P[i] = p.X(), p.Y()
+        T[i] = v.X(), v.Y()
+    if closed:
+        P[-1], T[-1] = P[0], T[0]
+    return P, T
+
+
+def _curve_gap(segs, curve) -> float:
+    """Largest distance (mm) from points of the arcs and lines (ends and quarter points) to a Geom
+    curve, by the kernel's projection: the other direction of the biarc fit's own check."""
+    from ..geometry.outline import sample_loop
+    from .csring import flank_deviation
+
+    pts = [np.asarray(s.start, dtype=float) for s in segs] + [np.asarray(segs[-1].end, dtype=float)]
+    for s in segs:
+        a, b = np.asarray(s.start, dtype=float), np.asarray(s.end, dtype=float)
+        if isinstance(s, Arc):
+            q = sample_loop([s], 1e-3 * s.radius)  # a few points along the arc
+            pts.extend(q[1:])
+        else:
+            pts.extend([a + f * (b - a) for f in (0.25, 0.5, 0.75)])
+    return flank_deviation(curve, np.asarray(pts))
+
+
+def _biarcs(curve, tol: float, closed: bool = False) -> tuple[list, float]:
+    """A G1 arc spline within ``tol`` of a Geom B-spline (both directions measured): segments, mm."""
+    from ..geometry.arcspline import biarc_fit
+
+    P, T = _curve_samples(curve, closed)
+    fit = biarc_fit(P, T, tol, label="dxf")
+    segs = list(fit.segments)
+    return segs, max(fit.deviation_mm, _curve_gap(segs, curve))
+
+
+def _cubic(curve, tol: float):
+    """A cubic (C2) B-spline within ``tol`` of a Geom B-spline: (curve, measured deviation mm).
+    Fitted by the kernel to points of the curve, then measured both ways by projection."""
+    from .csring import flank_deviation
+
+    if curve.Degree() == 3 and not curve.IsPeriodic():
+        return curve, 0.0
+    if curve.Degree() == 3:  # the periodic cam: the same curve, its knots unwrapped
+        c = curve.Copy()
+        c.SetNotPeriodic()
+        return c, 0.0
+    P, _ = _curve_samples(curve, False)
+    c = occ.approx_bspline(P, 0.5 * tol, 3, 3)
+    if c.Degree() != 3:
+        raise CadBuildError(f"DXF: no cubic spline within {tol * 1e3:.3g} µm of the CS flank; try --dxf-curves biarc")
+    Q, _ = _curve_samples(c, False, 1000)  # measured between the fitted points too
+    return c, max(flank_deviation(c, P), flank_deviation(curve, Q))
+
+
+def _spline_data(curve) -> tuple[int, list[float], NDArray[np.float64]]:
+    poles = np.array([(curve.Pole(i).X(), curve.Pole(i).Y()) for i in range(1, curve.NbPoles() + 1)])
+    knots: list[float] = []
+    for i in range(1, curve.NbKnots() + 1):
+        knots += [curve.Knot(i)] * curve.Multiplicity(i)
+    return curve.Degree(), knots, poles
+
+
+def _arc_table(segs) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Arcs (K, 5): centre x, y, radius, start and end angle (deg, counter-clockwise, as DXF has
+    them) and lines (L, 4) of a segment list."""
+    arcs, lines = [], []
+    for seg in segs:
+        if isinstance(seg, Arc):
+            t0, sweep = arc_angles(seg.center, seg.start, seg.mid, seg.end)
+            a0, a1 = math.degrees(float(t0)), math.degrees(float(t0 + sweep))
+            lo, hi = (a0, a1) if sweep > 0 else (a1, a0)
+            arcs.append((seg.center[0], seg.center[1], seg.radius, lo, hi))
+        else:
+            lines.append((*seg.start, *seg.end))
+    return np.asarray(arcs, dtype=float).reshape(-1, 5), np.asarray(lines, dtype=float).reshape(-1, 4)
+
+
+def _placed_arcs(arcs, lines, mirrored: bool, angle: float):
+    """The arc and line tables mirrored in x (if asked), then turned ``angle`` rad clockwise."""
+    a, ln = arcs.copy(), lines.copy()
+    if mirrored:
+        a[:, 0] = -a[:, 0]
+        a[:, 3], a[:, 4] = 180.0 - arcs[:, 4], 180.0 - arcs[:, 3]
+        ln[:, [0, 2]] = -ln[:, [0, 2]]
+    a[:, :2] = rotate_cw(a[:, :2], angle)
+    a[:, 3:] -= math.degrees(angle)  # a clockwise turn lowers counter-clockwise angles
+    ln[:, :2], ln[:, 2:] = rotate_cw(ln[:, :2], angle), rotate_cw(ln[:, 2:], angle)
+    return a, ln
+
+
+def write_dxf(parts: Parts, path: str | Path, cs_as: str = "biarc", polyline_tol_mm: float = 1e-4,
+              tol_mm: float = DXF_TOL_MM, report: dict[str, Any] | None = None) -> Path:  # fmt: skip
+    """2-D outlines for wire-EDM CAM: layer FS (the flexspline ring and bore), CS (the toothed bore,
+    outer circle, bolt holes), WG (the cam and the shaft bore); header ``$EXTMIN``/``$EXTMAX``.
+
+    FS: ARC and LINE entities (the DCA is exactly arcs and lines).  CS flanks and the cam, by
+    ``cs_as`` (one of :data:`DXF_CURVES`): ``"biarc"`` (default) a G1 arc spline (ARC, and LINE
+    where an arc is flat) within ``tol_mm`` (:data:`DXF_TOL_MM`, 0.5 µm) of the conjugate points
+    (the cam: of the solid's cam); ``"spline"`` cubic SPLINE entities within the same tolerance;
+    ``"polyline"`` LWPOLYLINEs with chord error below ``polyline_tol_mm`` from the solid's curves.
+    ``report``, if given, is filled with what was measured: the curves, the tolerance, the
+    deviations (µm) and the entities per layer.
     """
     import ezdxf
 
-    if cs_as not in ("spline", "polyline"):
-        raise ParameterError("cs_as", cs_as, "'spline' or 'polyline'")
+    cs_as = _dxf_curves(cs_as)
     polyline_tol_mm = _chord(polyline_tol_mm, "polyline_tol_mm")
+    tol_mm = real_number(tol_mm, "tol_mm", 1e-6, 0.1)
+    report = {} if report is None else report
+    report.update({"curves": cs_as, "tol_um": tol_mm * 1e3})
     doc = ezdxf.new("R2010", setup=True)
     doc.units = ezdxf.units.MM
     msp = doc.modelspace()
@@ -188,11 +316,22 @@ def write_dxf(parts: Parts, path: str | Path, cs_as: str = "spline", polyline_to
         else:
             msp.add_line(seg.start, seg.end, dxfattribs={"layer": "FS"})
     msp.add_circle((0, 0), parts.report["fs_bore_diameter_mm"] / 2, dxfattribs={"layer": "FS"})
-    if cs_as == "spline":
-        degree, knots, poles = parts.cs_ring.flank_bspline()
-        flank = poles
+    flank = parts.cs_ring.flank
+    cs_dev = float(parts.cs_fit_max_dev_mm)  # the solid's flank from the conjugate points
+    fit_tol = max(tol_mm - cs_dev, 0.25 * tol_mm)
+    if cs_as == "biarc":
+        segs, dev = _biarcs(flank, fit_tol)
+        arcs, lines = _arc_table(segs)
+        report["cs_flank_segments"] = len(segs)
+    elif cs_as == "spline":
+        cubic, dev = _cubic(flank, fit_tol)
+        degree, knots, poles = _spline_data(cubic)
+        report["cs_flank_poles"] = len(poles)
     else:
-        flank = occ.sample_curve(parts.cs_ring.flank, polyline_tol_mm)
+        pts = occ.sample_curve(flank, polyline_tol_mm)
+        dev = polyline_tol_mm
+    report["cs_flank_from_solid_um"] = dev * 1e3
+    report["cs_flank_from_conjugate_points_um_max"] = (dev + cs_dev) * 1e3
     for kind, item in parts.cs_ring.entities():
         if kind == "arc":
             _dxf_arc(msp, item, "CS")
@@ -200,17 +339,59 @@ def write_dxf(parts: Parts, path: str | Path, cs_as: str = "spline", polyline_to
             msp.add_line(item.start, item.end, dxfattribs={"layer": "CS"})
         else:
             mirrored, angle = item
-            pts = rotate_cw(flank * np.array([-1.0, 1.0]) if mirrored else flank, angle)
+            if cs_as == "biarc":
+                a, ln = _placed_arcs(arcs, lines, mirrored, angle)
+                for cx, cy, r, a0, a1 in a:
+                    msp.add_arc((cx, cy), r, a0, a1, dxfattribs={"layer": "CS"})
+                for x0, y0, x1, y1 in ln:
+                    msp.add_line((x0, y0), (x1, y1), dxfattribs={"layer": "CS"})
+                continue
+            src = poles if cs_as == "spline" else pts
+            xy = rotate_cw(src * np.array([-1.0, 1.0]) if mirrored else src, angle)
             if cs_as == "spline":
-                msp.add_open_spline(
-                    [(x, y, 0.0) for x, y in pts], degree=degree, knots=knots, dxfattribs={"layer": "CS"}
-                )
+                msp.add_open_spline([(x, y, 0.0) for x, y in xy], degree=degree, knots=knots,
+                                    dxfattribs={"layer": "CS"})  # fmt: skip
             else:
-                msp.add_lwpolyline([(float(x), float(y)) for x, y in pts], dxfattribs={"layer": "CS"})
-    msp.add_circle((0, 0), parts.report["cs_outer_diameter_mm"] / 2, dxfattribs={"layer": "CS"})
+                msp.add_lwpolyline([(float(x), float(y)) for x, y in xy], dxfattribs={"layer": "CS"})
+    r_out = parts.report["cs_outer_diameter_mm"] / 2
+    msp.add_circle((0, 0), r_out, dxfattribs={"layer": "CS"})
     if parts.report.get("cs_bolt_holes"):
         n_b, d_b, pcd = parts.report["cs_bolt_holes"]
         for i in range(n_b):
             c = polar_point(pcd / 2, 2 * math.pi * (i + 0.5) / n_b)
             msp.add_circle((float(c[0]), float(c[1])), d_b / 2, dxfattribs={"layer": "CS"})
+    # the cam, as the CS flanks are drawn; its solid is a periodic cubic B-spline
+    if cs_as == "biarc":
+        segs, dev = _biarcs(parts.cam, tol_mm, closed=True)
+        for seg in segs:
+            if isinstance(seg, Arc):
+                _dxf_arc(msp, seg, "WG")
+            else:
+                msp.add_line(seg.start, seg.end, dxfattribs={"layer": "WG"})
+        report["wg_cam_segments"] = len(segs)
+    elif cs_as == "spline":
+        cubic, dev = _cubic(parts.cam, tol_mm)
+        degree, knots, poles = _spline_data(cubic)
+        msp.add_open_spline([(x, y, 0.0) for x, y in poles], degree=degree, knots=knots, dxfattribs={"layer": "WG"})
+    else:
+        pts = occ.sample_curve(parts.cam, polyline_tol_mm)
+        msp.add_lwpolyline([(float(x), float(y)) for x, y in pts[:-1]], close=True, dxfattribs={"layer": "WG"})
+        dev = polyline_tol_mm
+    report["wg_cam_from_solid_um"] = dev * 1e3
+    msp.add_circle((0, 0), parts.report["wg_shaft_diameter_mm"] / 2, dxfattribs={"layer": "WG"})
+    # the drawing's extents: the CS outer circle holds everything
+    # (ezdxf copies the model space's extents into $EXTMIN/$EXTMAX as it saves)
+    msp.dxf.extmin, msp.dxf.extmax = (-r_out, -r_out, 0.0), (r_out, r_out, 0.0)
+    doc.header["$EXTMIN"], doc.header["$EXTMAX"] = (-r_out, -r_out, 0.0), (r_out, r_out, 0.0)
+    doc.set_modelspace_vport(height=2.2 * r_out, center=(0.0, 0.0))
+    counts: dict[str, int] = {}
+    for e in msp:
+        counts[e.dxf.layer] = counts.get(e.dxf.layer, 0) + 1
+    report["entities"] = counts
     return write_atomic(path, lambda tmp: doc.saveas(str(tmp)))
+
+
+def _dxf_curves(value) -> str:
+    if value == "polyline" or value == "spline" or value == "biarc":
+        return str(value)
+    raise ParameterError("dxf_curves", value, "one of " + ", ".join(DXF_CURVES))

@@ -198,54 +198,51 @@ def check_valid(shape, what: str) -> None:
         raise CadBuildError(f"{what}: the kernel built an invalid solid; try a coarser sampling or other dimensions")
 
 
-def write_step_shape(shape, path: Path) -> None:
-    """One shape to a STEP AP214 file (mm)."""
-    from OCP.IFSelect import IFSelect_ReturnStatus
-    from OCP.STEPControl import STEPControl_StepModelType, STEPControl_Writer
-
-    w = STEPControl_Writer()  # (loads the STEP controller the settings belong to)
-    with _StepSession():
-        try:
-            status = w.Transfer(shape, STEPControl_StepModelType.STEPControl_AsIs)
-        except Exception as err:  # OCC's Standard_Failure
-            raise CadBuildError(f"STEP transfer of {path.name} failed ({err})") from err
-        if status != IFSelect_ReturnStatus.IFSelect_RetDone:
-            raise CadBuildError(f"STEP transfer of {path.name} failed")
-        if w.Write(str(path)) != IFSelect_ReturnStatus.IFSelect_RetDone or path.stat().st_size == 0:
-            raise CadBuildError(f"STEP write of {path.name} failed")
-
-
-def write_step_assembly(name: str, parts: Sequence[tuple[str, Any, tuple[float, float, float]]], path: Path) -> None:
-    """A STEP assembly ``name`` of (part name, shape, RGB colour) leaves, names and colours kept."""
-    from OCP.IFSelect import IFSelect_ReturnStatus
-    from OCP.Quantity import Quantity_Color, Quantity_TypeOfColor
-    from OCP.STEPCAFControl import STEPCAFControl_Writer
-    from OCP.STEPControl import STEPControl_StepModelType
+def write_step_shape(shape, path: Path, name: str | None = None, rgb: tuple[float, float, float] | None = None) -> None:
+    """One shape to a STEP AP214 file (mm) whose one product is called ``name`` (default: the
+    file's stem), coloured ``rgb`` if given.  Written through XCAF, as the assembly is: the plain
+    STEP writer names every product "Open CASCADE STEP translator 7.9 1"."""
     from OCP.TCollection import TCollection_ExtendedString
     from OCP.TDataStd import TDataStd_Name
+
+    doc, tool, ctool = _xcaf_document()
+    lab = tool.AddShape(shape, False)
+    TDataStd_Name.Set_s(lab, TCollection_ExtendedString(path.stem if name is None else name))
+    if rgb is not None:
+        _set_colour(ctool, lab, rgb)
+    _write_xcaf(doc, path, path.name)
+
+
+def _xcaf_document():
+    """A fresh XCAF document and its shape and colour tools (no automatic names)."""
+    from OCP.TCollection import TCollection_ExtendedString
     from OCP.TDocStd import TDocStd_Document
-    from OCP.TopLoc import TopLoc_Location
     from OCP.XCAFApp import XCAFApp_Application
-    from OCP.XCAFDoc import XCAFDoc_ColorType, XCAFDoc_DocumentTool
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool
 
     app = XCAFApp_Application.GetApplication_s()
     doc = TDocStd_Document(TCollection_ExtendedString("XmlXCAF"))
     app.InitDocument(doc)
     tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
     tool.SetAutoNaming_s(False)
-    ctool = XCAFDoc_DocumentTool.ColorTool_s(doc.Main())
-    top = tool.NewShape()
-    TDataStd_Name.Set_s(top, TCollection_ExtendedString(name))
-    for part, shape, rgb in parts:
-        lab = tool.NewShape()
-        tool.SetShape(lab, shape)
-        TDataStd_Name.Set_s(lab, TCollection_ExtendedString(part))
-        ctool.SetColor(
-            lab, Quantity_Color(*rgb, Quantity_TypeOfColor.Quantity_TOC_RGB), XCAFDoc_ColorType.XCAFDoc_ColorSurf
-        )
-        comp = tool.AddComponent(top, lab, TopLoc_Location())
-        TDataStd_Name.Set_s(comp, TCollection_ExtendedString(part))
-    tool.UpdateAssemblies()
+    return doc, tool, XCAFDoc_DocumentTool.ColorTool_s(doc.Main())
+
+
+def _set_colour(ctool, lab, rgb) -> None:
+    from OCP.Quantity import Quantity_Color, Quantity_TypeOfColor
+    from OCP.XCAFDoc import XCAFDoc_ColorType
+
+    ctool.SetColor(
+        lab, Quantity_Color(*rgb, Quantity_TypeOfColor.Quantity_TOC_RGB), XCAFDoc_ColorType.XCAFDoc_ColorSurf
+    )
+
+
+def _write_xcaf(doc, path: Path, what: str) -> None:
+    """An XCAF document to STEP AP214 (mm) with its names and colours."""
+    from OCP.IFSelect import IFSelect_ReturnStatus
+    from OCP.STEPCAFControl import STEPCAFControl_Writer
+    from OCP.STEPControl import STEPControl_StepModelType
+
     w = STEPCAFControl_Writer()
     w.SetColorMode(True)
     w.SetNameMode(True)
@@ -253,11 +250,31 @@ def write_step_assembly(name: str, parts: Sequence[tuple[str, Any, tuple[float, 
         try:
             ok = w.Transfer(doc, STEPControl_StepModelType.STEPControl_AsIs)
         except Exception as err:  # OCC's Standard_Failure
-            raise CadBuildError(f"STEP transfer of the assembly {path.name} failed ({err})") from err
+            raise CadBuildError(f"STEP transfer of {what} failed ({err})") from err
         if not ok:
-            raise CadBuildError(f"STEP transfer of the assembly {path.name} failed")
+            raise CadBuildError(f"STEP transfer of {what} failed")
         if w.Write(str(path)) != IFSelect_ReturnStatus.IFSelect_RetDone or path.stat().st_size == 0:
-            raise CadBuildError(f"STEP write of the assembly {path.name} failed")
+            raise CadBuildError(f"STEP write of {what} failed")
+
+
+def write_step_assembly(name: str, parts: Sequence[tuple[str, Any, tuple[float, float, float]]], path: Path) -> None:
+    """A STEP assembly ``name`` of (part name, shape, RGB colour) leaves, names and colours kept."""
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDataStd import TDataStd_Name
+    from OCP.TopLoc import TopLoc_Location
+
+    doc, tool, ctool = _xcaf_document()
+    top = tool.NewShape()
+    TDataStd_Name.Set_s(top, TCollection_ExtendedString(name))
+    for part, shape, rgb in parts:
+        lab = tool.NewShape()
+        tool.SetShape(lab, shape)
+        TDataStd_Name.Set_s(lab, TCollection_ExtendedString(part))
+        _set_colour(ctool, lab, rgb)
+        comp = tool.AddComponent(top, lab, TopLoc_Location())
+        TDataStd_Name.Set_s(comp, TCollection_ExtendedString(part))
+    tool.UpdateAssemblies()
+    _write_xcaf(doc, path, f"the assembly {path.name}")
 
 
 def sample_curve(curve, chord_mm: float) -> NDArray[np.float64]:

@@ -166,15 +166,26 @@ def _write_assembly_step(parts, out: Path, psi_deg: float) -> dict[str, Any]:
     return {"files": files, "timings_s": {"step_assembly": time.perf_counter() - t0}}
 
 
+def _write_dxf_file(parts, out: Path, cs_as: str) -> dict[str, Any]:
+    from ..cad.export import write_dxf
+
+    t0 = time.perf_counter()
+    report: dict[str, Any] = {}
+    files = [str(write_dxf(parts, out / "outlines.dxf", cs_as=cs_as, report=report))]
+    return {"files": files, "timings_s": {"dxf": time.perf_counter() - t0}, "dxf": report}
+
+
 def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
-               psi_deg: float = 0.0, cs_as: str = "spline", parallel: bool = False) -> dict[str, Any]:  # fmt: skip
+               psi_deg: float = 0.0, cs_as: str = "biarc", parallel: bool = False) -> dict[str, Any]:  # fmt: skip
     """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV.
 
     ``formats`` ⊆ :data:`FORMATS`, not empty; ``chord_mm`` (the STL chord) in
     :data:`~swgcad.cad.export.CHORD_MM_RANGE`; ``psi_deg`` (the WG angle of the assembly) in
-    [−360, 360].  All are checked before anything is written.
+    [−360, 360]; ``cs_as`` how the DXF draws the CS flanks and the cam, one of
+    :data:`~swgcad.cad.export.DXF_CURVES` (``biarc`` by default).  All are checked before anything
+    is written.  With ``parallel`` the DXF is written by a third child (its biarc fit loads scipy).
     """
-    from ..cad.export import CHORD_MM_RANGE, write_dxf, write_part_stl
+    from ..cad.export import CHORD_MM_RANGE, DXF_CURVES, write_part_stl
     from ..cad.parts import PART_NAMES, Parts
     from ..params import save_design
     from .tables import write_cs_flank_csv, write_csv
@@ -183,8 +194,8 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
         raise ParameterError("formats", formats, "a non-empty tuple of " + ", ".join(FORMATS))
     chord_mm = real_number(chord_mm, "chord_mm", *CHORD_MM_RANGE)
     psi_deg = real_number(psi_deg, "psi_deg", -360.0, 360.0)
-    if cs_as not in ("spline", "polyline"):
-        raise ParameterError("cs_as", cs_as, "'spline' or 'polyline'")
+    if cs_as not in DXF_CURVES:
+        raise ParameterError("cs_as", cs_as, "one of " + ", ".join(DXF_CURVES))
     if not isinstance(parts, Parts):
         raise ParameterError("parts", parts, "the Parts of swgcad.build")
     if not isinstance(parallel, bool):
@@ -199,6 +210,9 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
                                 targets=[out / f"{n}.step" for n in PART_NAMES]))  # fmt: skip
             steps.append(Forked(_write_assembly_step, parts, out, psi_deg, parallel=parallel,
                                 targets=[out / "assembly.step"]))  # fmt: skip
+        if "dxf" in formats:
+            steps.append(Forked(_write_dxf_file, parts, out, cs_as, parallel=parallel,
+                                targets=[out / "outlines.dxf"]))  # fmt: skip
         if "stl" in formats:
             t0 = time.perf_counter()
             written["stl"] = {}
@@ -208,10 +222,6 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
                 written["stl"][n] = write_part_stl(parts, n, path, chord_mm, loops)
                 written["files"].append(str(path))
             written["timings_s"]["stl"] = time.perf_counter() - t0
-        if "dxf" in formats:
-            t0 = time.perf_counter()
-            written["files"].append(str(write_dxf(parts, out / "outlines.dxf", cs_as=cs_as)))
-            written["timings_s"]["dxf"] = time.perf_counter() - t0
         if "svg" in formats:
             t0 = time.perf_counter()
             written["files"] += [str(p) for p in write_svg(parts, out / "drawing.svg")]
@@ -237,6 +247,7 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
                     run.add(Path(f))
             step_files += res["files"]
             written["timings_s"].update(res["timings_s"])
+            written.update({k: v for k, v in res.items() if k not in ("files", "timings_s")})
         written["files"] = step_files + written["files"]
         if steps:
             written["timings_s"]["step_wait"] = time.perf_counter() - t0
