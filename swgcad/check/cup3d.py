@@ -1,0 +1,209 @@
+"""The 3-D check of a coned cup flexspline: the FS teeth deformed by the cup's displacement field,
+intersected with the circular-spline prism in manifold3d at sampled WG angles.
+
+The displacement field of the cup's n = 2 mode is the plane kinematics of each section scaled by
+its deflection u(z) (:mod:`swgcad.geometry.cup`: radial u(z)·cos 2θ with the tangential part of the
+inextensible neutral curve).  Each engaged tooth becomes one closed triangle mesh: its polygon
+(:func:`swgcad.check.design.tooth_polygon`, of the section's modified tooth) posed by the section's
+kinematics at ``n_mesh`` sections over the face, ruled between consecutive sections and closed by
+the two end faces.  The CS is its tooth-space patch extruded over the face.  A tooth interferes
+where the intersection's volume exceeds the 3-D check's tolerance (2.45e-4·m² × face width, the
+same as :func:`swgcad.check.design.check_design_3d`).
+
+The section analysis (:func:`swgcad.analysis.sections.sections`) answers the same question with
+the one clearance; the two agree outside a band of ±``agreement_bound_mm`` about zero: the chord
+error of the tooth polygon, the CS patch simplification and the depth that the volume tolerance
+hides, together (see :func:`agreement_bound`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..analysis.backlash import check_count, engagement_window, tooth_angles
+from ..analysis.sections import Modification, section_designs
+from ..errors import ParameterError
+from ..geometry._frozen import freeze
+from ..geometry.cup import Coning, coning
+from ..meshing.cs import CsCurve, cs_curve
+from ..meshing.kinematics import kinematics
+from ..params import Design
+from .design import _SCALE, AREA_TOL_3D_M2, SIMPLIFY_3D_M, cs_patch, tooth_polygon
+
+__all__ = ["Cup3dCheck", "check_cup_3d", "agreement_bound", "tooth_mesh"]
+
+
+@dataclass(frozen=True)
+class Cup3dCheck:
+    """psi : (W,) WG angles; volume : (W,) interference volume summed over the teeth, mm³;
+    teeth : the interfering teeth at each ψ."""
+
+    psi: NDArray[np.float64]
+    volume: NDArray[np.float64]
+    teeth: list[list[int]]
+    volume_tol_mm3: float
+    agreement_bound_mm: float
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freeze(self)
+
+    @property
+    def interferes(self) -> NDArray[np.bool_]:
+        return np.array([bool(t) for t in self.teeth])
+
+    @property
+    def any_interference(self) -> bool:
+        return bool(self.interferes.any())
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"verdict": "INTERFERENCE" if self.any_interference else "clear",
+                "angles": [{"psi_deg": math.degrees(float(p)), "volume_mm3": float(v), "teeth": t}
+                           for p, v, t in zip(self.psi, self.volume, self.teeth)],
+                "volume_tol_mm3": self.volume_tol_mm3, "agreement_bound_um": self.agreement_bound_mm * 1e3,
+                "settings": dict(self.settings)}  # fmt: skip
+
+
+def agreement_bound(design: Design, n_flank: int) -> float:
+    """The band about zero clearance inside which the 3-D verdict and the section analysis may
+    differ, mm: the tooth polygon's largest chord sagitta, the CS patch simplification, and the
+    mean depth the volume tolerance hides over 4·m of flank."""
+    g = design.geometry()
+    m = design.m
+    rho = min(design.tooth.rho_convex, design.tooth.rho_concave) * m
+    seg = max(g.l1, g.l3 - g.l2) / max(n_flank - 1, 1)  # the longest chord of a sampled arc
+    sag = seg * seg / (8 * rho)
+    return sag + SIMPLIFY_3D_M * m + AREA_TOL_3D_M2 * m * m / (4 * m)
+
+
+def tooth_mesh(sections_xy: NDArray[np.float64], z: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+    """A closed triangle mesh through one polygon per section: ``sections_xy`` (S, M, 2) with the
+    same vertex count at every section, at heights ``z`` (S,).  Returns (vertices, triangles)."""
+    import manifold3d as mf
+
+    S, M, _ = sections_xy.shape
+    P = sections_xy
+    area = 0.5 * np.sum(P[0, :, 0] * np.roll(P[0, :, 1], -1) - np.roll(P[0, :, 0], -1) * P[0, :, 1])
+    if area < 0:  # counter-clockwise, so the side faces point outward
+        P = P[:, ::-1]
+    V = np.concatenate([np.column_stack([P[s], np.full(M, z[s])]) for s in range(S)])
+    i = np.arange(M)
+    j = (i + 1) % M
+    tris = []
+    for s in range(S - 1):
+        a, b, c, d = s * M + i, s * M + j, (s + 1) * M + j, (s + 1) * M + i
+        tris += [np.column_stack([a, b, c]), np.column_stack([a, c, d])]
+    cap = np.asarray(mf.triangulate([P[0]]), dtype=np.int64)
+    tris += [cap[:, ::-1], cap + (S - 1) * M]
+    return V, np.concatenate(tris)
+
+
+def _near_mask(P: NDArray[np.float64], tree, reach: float) -> NDArray[np.bool_]:
+    """Which posed teeth (K, S, M, 2) come within ``reach`` of the CS outline samples anywhere."""
+    if P.shape[0] == 0:
+        return np.zeros(0, bool)
+    d, _ = tree.query(P.reshape(-1, 2), k=1, distance_upper_bound=reach)
+    return np.isfinite(d).reshape(P.shape[0], -1).any(axis=1)
+
+
+def _angles(w_idx, psi, phi, window, z, kins, polys, patch, tree, reach, vol_tol):
+    import manifold3d as mf
+
+    out = []
+    for w in w_idx:
+        ks = np.nonzero((phi[w] >= window[0]) & (phi[w] <= window[1]))[0]
+        posed = [kin.transform(kin.phi1_of_phi(phi[w, ks])[:, None], poly[None]) for kin, poly in zip(kins, polys)]
+        P = np.stack(posed, axis=1) if ks.size else np.zeros((0, len(z), 1, 2))  # (K, S, M, 2)
+        near = _near_mask(P, tree, reach)
+        vol, hit, tested = 0.0, [], int(near.sum())
+        for k, sec in zip(ks[near], P[near]):
+            V, T = tooth_mesh(sec * _SCALE, z * _SCALE)
+            body = mf.Manifold(mf.Mesh(np.ascontiguousarray(V, np.float32), np.ascontiguousarray(T, np.uint32)))
+            if body.status() != mf.Error.NoError:
+                raise ValueError(
+                    f"tooth {int(k)} at ψ = {math.degrees(psi[w]):.2f}°: not a closed mesh ({body.status()})"
+                )
+            v = (body ^ patch).volume() / _SCALE**3
+            if v > vol_tol:
+                vol += v
+                hit.append(int(k))
+        out.append((vol, hit, tested))
+    return out
+
+
+def check_cup_3d(design: Design, cup: Any = None, *, model: str | Coning = "linear",
+                 modification: Modification | None = None, cs: CsCurve | None = None, n_psi: int = 36,
+                 n_mesh: int = 11, n_flank: int = 30, parallel: bool = False) -> Cup3dCheck:  # fmt: skip
+    """Intersect the coned cup's teeth with the CS prism at ``n_psi`` WG angles (module docstring).
+    ``cs``: the one CS (default the design's own, designed at the WG plane).  A tooth none of whose
+    section vertices comes within one polygon edge (plus the CS sampling) of the CS outline cannot
+    touch it and is not intersected.  ``parallel``: half of the angles in a forked child."""
+    import manifold3d as mf
+    from scipy.spatial import cKDTree
+
+    from .._fork import Forked
+
+    n_psi = check_count("n_psi", n_psi, 1, 3600)
+    n_mesh = check_count("n_mesh", n_mesh, 2, 201)
+    n_flank = check_count("n_flank", n_flank, 10, 10_000)
+    if not isinstance(parallel, bool):
+        raise ParameterError("parallel", parallel, "True or False")
+    con = model if isinstance(model, Coning) else coning(design, cup, model=model)
+    cs = cs_curve(design) if cs is None else cs
+    cg = con.cup
+    z = np.linspace(cg.z_rear, cg.z_open, n_mesh)
+    designs = section_designs(design, con, z, modification)
+    kins = [kinematics(d) for d in designs]
+    polys = [tooth_polygon(d, n_flank) for d in designs]
+    if len({p.shape for p in polys}) != 1:
+        raise ValueError("tooth polygons of the sections differ in vertex count")
+    m = design.m
+    vol_tol = AREA_TOL_3D_M2 * m * m * cg.face_width
+    patch_xy = cs_patch(cs, tol=SIMPLIFY_3D_M * m)
+    patch = mf.CrossSection([patch_xy * _SCALE], mf.FillRule.Positive).extrude((cg.z_open - cg.z_rear) * _SCALE)
+    patch = patch.translate((0.0, 0.0, cg.z_rear * _SCALE))
+    # CS outline samples at most `step` apart; a tooth edge crossing it has a vertex within
+    # (its own length + step) of a sample
+    step = 0.01 * m
+    seg = np.diff(np.vstack([patch_xy, patch_xy[:1]]), axis=0)
+    n_sub = np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / step).astype(int))
+    samples = np.concatenate([patch_xy[i] + np.linspace(0, 1, n, endpoint=False)[:, None] * seg[i]
+                              for i, n in enumerate(n_sub)])  # fmt: skip
+    tree = cKDTree(samples)
+    # the outline's edges; the polygon's last three close it across the rim at the neutral line,
+    # which stays inside the CS tip circle at every pose (checked), so no CS material is near them
+    edge = max(float(np.max(np.hypot(*np.diff(p[:-2], axis=0).T))) for p in polys)
+    r_close = max(float(np.max(np.hypot(*k.transform(np.array([[lo], [hi]]), p[None, -3:]).reshape(-1, 2).T)))
+                  for k, p, (lo, hi) in zip(kins, polys, [engagement_window(k, _tooth(d), cs.r_tip) for k, d in zip(kins, designs)]))  # fmt: skip
+    if r_close >= cs.r_tip:
+        raise ValueError("the tooth polygon's closing edges reach the CS tip circle")
+    reach = edge + step
+    windows = [engagement_window(k, _tooth(d), cs.r_tip) for k, d in zip(kins, designs)]
+    phi_lo = min(float(k.phi(np.array([w[0]]))[0]) for k, w in zip(kins, windows))
+    phi_hi = max(float(k.phi(np.array([w[1]]))[0]) for k, w in zip(kins, windows))
+    psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
+    phi = tooth_angles(design.gear.z_flex, design.gear.z_circ, psi)
+    idx = np.arange(n_psi)
+    args = (psi, phi, (phi_lo, phi_hi), z, kins, polys, patch, tree, reach, vol_tol)
+    half = n_psi // 2 if parallel and n_psi > 1 else 0
+    child = Forked(_angles, idx[:half], *args, parallel=True) if half else None
+    mine = _angles(idx[half:], *args)
+    rows = (child.result() if child else []) + mine
+    vol = np.array([r[0] for r in rows])
+    teeth = [r[1] for r in rows]
+    settings = {**con.settings, **cs.settings, "n_psi": n_psi, "n_mesh": n_mesh, "n_flank": n_flank,
+                "method": "manifold3d: section-posed tooth meshes, ruled between sections, vs the CS prism",
+                "teeth_intersected": int(sum(r[2] for r in rows)), "prefilter_reach_um": reach * 1e3,
+                "modification": (modification or Modification()).as_dict(), "volume_tol_mm3": vol_tol}  # fmt: skip
+    return Cup3dCheck(psi, vol, teeth, vol_tol, agreement_bound(design, n_flank), settings)
+
+
+def _tooth(design: Design):
+    from ..geometry.profile import flex_tooth
+
+    return flex_tooth(design)
