@@ -30,7 +30,7 @@ def _valid(shape) -> bool:
 
 
 def test_cq_template_through_cqgi_with_overridden_parameters():
-    out = _run("strain_wave_gear_cq.py", {**SMALL, "deflection_coeff": 1.0, "wg_angle_deg": 15.0})
+    out = _run("strain_wave_gear_cq.py", {**SMALL, "deflection_coeff": 1.0, "wg_angle_deg": "15", "as_assembly": 0})
     names = [r.options.get("name") for r in out]
     assert names == ["circular_spline", "flexspline", "wave_generator"]
     assert all(_valid(r.shape) for r in out)
@@ -41,15 +41,44 @@ def test_cq_template_through_cqgi_with_overridden_parameters():
 
 
 def test_cq_template_cup_variant_through_cqgi():
-    out = _run("strain_wave_gear_cq.py", {**SMALL, "variant": "cup"})
+    out = _run("strain_wave_gear_cq.py", {**SMALL, "variant": "cup", "as_assembly": 0})
     assert _valid(out[1].shape) and out[1].shape.BoundingBox().zlen > SMALL["face_width_mm"]
 
 
-def test_bd_template_through_cqgi():
-    import build123d as bd
+def test_cq_template_as_assembly_both_ways_through_cqgi():
+    """The switch is a 0/1 number: cqgi sets a boolean from any non-empty text to True, so a
+    boolean parameter could never be switched off from cq-cli."""
+    import cadquery as cq
 
-    out = _run("strain_wave_gear_bd.py", SMALL)
-    assert len(out) == 3 and all(isinstance(r.shape, bd.Shape) and _valid(r.shape) for r in out)
+    one = _run("strain_wave_gear_cq.py", {**SMALL, "as_assembly": 1})
+    assert len(one) == 1 and isinstance(one[0].shape, cq.Assembly)
+    assert {c.name for c in one[0].shape.children} == {"circular_spline", "flexspline", "wave_generator"}
+    three = _run("strain_wave_gear_cq.py", {**SMALL, "as_assembly": "0"})  # as cq-cli passes it: text
+    assert [r.options["name"] for r in three] == ["circular_spline", "flexspline", "wave_generator"]
+    undeformed = _run("strain_wave_gear_cq.py", {**SMALL, "as_assembly": 0, "deformed": "0"})
+    assert undeformed[1].shape.Volume() == pytest.approx(three[1].shape.Volume(), rel=1e-3)
+    assert undeformed[1].shape.BoundingBox().xlen != pytest.approx(three[1].shape.BoundingBox().xlen, rel=1e-6)
+
+
+def test_cq_template_refuses_a_switch_that_is_not_0_or_1():
+    import cadquery.cqgi as cqgi
+
+    model = cqgi.parse((TEMPLATES / "strain_wave_gear_cq.py").read_text())
+    res = model.build(build_parameters={**SMALL, "as_assembly": 2})
+    assert not res.success and "as_assembly = 2" in str(res.exception)
+
+
+def test_bd_template_through_cqgi_shows_cadquery_objects():
+    """CQ-editor and cq-cli take cadquery objects: the build123d template hands them the same
+    solids as cadquery shapes (the assembly by default), never a build123d Solid."""
+    import cadquery as cq
+
+    (assy,) = _run("strain_wave_gear_bd.py", SMALL)
+    assert isinstance(assy.shape, cq.Assembly)
+    assert {c.name for c in assy.shape.children} == {"circular_spline", "flexspline", "wave_generator"}
+    out = _run("strain_wave_gear_bd.py", {**SMALL, "as_assembly": 0})
+    assert [r.options["name"] for r in out] == ["flexspline", "circular_spline", "wave_generator"]
+    assert all(isinstance(r.shape, cq.Shape) and _valid(r.shape) for r in out)
 
 
 def test_interference_study_through_cqgi():
@@ -58,23 +87,61 @@ def test_interference_study_through_cqgi():
     assert out[1].options["name"] == "flexspline_x1.020"  # first interfering deflection factor
 
 
-def test_cq_template_through_cq_cli(tmp_path):
-    import cadquery as cq
+def _cq_cli(*args):
+    cli = Path(sys.executable).with_name("cq-cli")
+    return subprocess.run([str(cli), *args], capture_output=True, text=True, timeout=600)
 
+
+def _expected_volume():
     import swgcad
 
-    step = tmp_path / "gear.step"
-    cli = Path(sys.executable).with_name("cq-cli")
-    params = ";".join(f"{k}:{v}" for k, v in {**SMALL, "as_assembly": True}.items())
-    r = subprocess.run([str(cli), "--codec", "step", "--infile", str(TEMPLATES / "strain_wave_gear_cq.py"),
-                        "--outfile", str(step), "--params", params], capture_output=True, text=True, timeout=600)  # fmt: skip
-    assert r.returncode == 0, r.stderr[-2000:]
-    back = cq.importers.importStep(str(step))
-    solids = back.solids().vals()
-    assert len(solids) == 3 and all(s.isValid() for s in solids)
     d = swgcad.Design(name="x", gear=swgcad.Gear(module_mm=0.5, z_flex=60, z_circ=62, face_width_mm=4.0))
     p = swgcad.build(d)
-    expected = p.deformed_fs(0.0).Volume() + p.cs.Volume() + p.wg.Volume()
-    assert sum(s.Volume() for s in solids) == pytest.approx(expected, rel=1e-6)
-    text = step.read_text(errors="ignore")
-    assert "circular_spline" in text and "flexspline" in text and "wave_generator" in text
+    return p.deformed_fs(0.0).Volume() + p.cs.Volume() + p.wg.Volume(), p.fs.Volume() + p.cs.Volume() + p.wg.Volume()
+
+
+@pytest.mark.parametrize("template", ["strain_wave_gear_cq.py", "strain_wave_gear_bd.py"])
+def test_templates_through_cq_cli_export_all_three_parts_by_default(tmp_path, template):
+    """cq-cli's STEP codec exports only the first object shown: both templates show the assembly
+    first by default, so the file holds all three solids, named."""
+    import cadquery as cq
+    from test_step_names import step_products
+
+    step = tmp_path / "gear.step"
+    params = ";".join(f"{k}:{v}" for k, v in SMALL.items())  # as_assembly left at its default
+    r = _cq_cli("--codec", "step", "--infile", str(TEMPLATES / template), "--outfile", str(step), "--params", params)
+    assert r.returncode == 0 and step.exists(), r.stderr[-2000:]
+    solids = cq.importers.importStep(str(step)).solids().vals()
+    assert len(solids) == 3 and all(s.isValid() for s in solids)
+    deformed, undeformed = _expected_volume()
+    want = deformed if template.endswith("_cq.py") else undeformed  # the bd template shows the parts as made
+    assert sum(s.Volume() for s in solids) == pytest.approx(want, rel=1e-6)
+    back = step_products(step)
+    assert sorted(back["components"]) == ["circular_spline", "flexspline", "wave_generator"], back
+
+
+def test_cq_template_through_cq_cli_as_assembly_0_exports_the_first_part(tmp_path):
+    import cadquery as cq
+
+    step = tmp_path / "cs.step"
+    params = ";".join(f"{k}:{v}" for k, v in {**SMALL, "as_assembly": 0}.items())
+    r = _cq_cli("--codec", "step", "--infile", str(TEMPLATES / "strain_wave_gear_cq.py"), "--outfile", str(step),
+                "--params", params)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert len(cq.importers.importStep(str(step)).solids().vals()) == 1  # cq-cli's codec: the first object only
+
+
+def test_cq_cli_getparams_shows_every_initial_value():
+    import ast
+    import json
+
+    r = _cq_cli("--getparams", "true", "--infile", str(TEMPLATES / "strain_wave_gear_cq.py"))
+    assert r.returncode == 0, r.stderr[-2000:]
+    params = {p["name"]: p for p in json.loads(r.stdout.strip().splitlines()[-1]) if not p["name"].startswith("__")}
+    tree = ast.parse((TEMPLATES / "strain_wave_gear_cq.py").read_text())
+    literals = {n.targets[0].id: n.value.value for n in tree.body
+                if isinstance(n, ast.Assign) and isinstance(n.value, ast.Constant)}  # fmt: skip
+    assert set(params) == set(literals)
+    missing = [k for k, p in params.items() if "initial" not in p]
+    assert not missing, missing
+    assert all(params[k]["initial"] == v for k, v in literals.items())
