@@ -512,6 +512,14 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _refresh_html(out: Path) -> None:
+    """Rewrite the report.html of an ``analyze`` run in ``out`` so it shows the JSON just written."""
+    if (Path(out) / "report.json").is_file():
+        from .io.html_report import write_html_report
+
+        write_html_report(out)
+
+
 # --------------------------------------------------------------------------- optimize
 class _Progress:
     """One status line on stderr: generation, best F, elapsed (the library only calls back)."""
@@ -654,6 +662,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         md += ["![Pareto front](pareto.png)", ""]
         data["pareto"] = front
     write_json(out / "optimize.json", data)
+    _refresh_html(out)
     from ._io import write_text_atomic
 
     write_text_atomic(out / "optimize.md", "\n".join(md) + "\n")
@@ -817,6 +826,58 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------- hob
+def cmd_cup(args: argparse.Namespace) -> int:
+    """The cup flexspline in 3-D: coning, meshing per section, longitudinal modification, 3-D check."""
+    from .analysis.sections import compensate, sections
+    from .geometry.cup import coning, cup_geometry
+    from .io.cup_report import save_cup_figures, write_cup_report
+
+    design = _load(args)
+    out = _out_dir(args, design)
+    cg = cup_geometry(design, args.cup)  # bad proportions: one line, exit 2
+    con = coning(design, cg, model=args.coning)
+    kw = {"n_sections": args.sections, "design_at": args.design_at}
+    _status.line(f"cup: {args.sections} sections, {args.coning} coning …")
+    before = sections(design, model=con, n_psi=args.n_psi, **kw)
+    after = None
+    if args.compensate != "none":
+        _status.line(f"cup: sizing the longitudinal modification ({args.compensate}) …")
+        mod = compensate(design, model=con, shape=args.compensate, addendum=not args.keep_addendum, **kw)
+        after = sections(design, model=con, modification=mod, n_psi=args.n_psi, **kw)
+    check3d = None
+    if args.check_3d:
+        from .check.cup3d import check_cup_3d
+
+        _status.line(f"cup: 3-D check at {args.check_3d} WG angles …")
+        check3d = check_cup_3d(design, model=con, modification=after.modification if after else None,
+                               n_psi=args.check_3d, parallel=True)  # fmt: skip
+    fmts = tuple(dict.fromkeys(f.strip().lower() for f in args.formats.split(",") if f.strip()))
+    if any(f not in ("step", "stl") for f in fmts):
+        raise ParameterError("--formats", args.formats, "a comma list of step, stl")
+    files = []
+    if fmts:
+        from .cad.cup3d import write_coned_fs
+
+        _status.line("cup: the modified flexspline solid …")
+        files += write_coned_fs(design, con, after.modification if after else None, out, fmts,
+                                n_loft=args.loft_sections)  # fmt: skip
+    _status.done()
+    settings = {**con.settings, "design": design.name, "n_sections": args.sections, "n_psi": args.n_psi,
+                "compensate": args.compensate, "keep_addendum": args.keep_addendum,
+                "design_at_zeta": args.design_at, "check_3d_angles": args.check_3d}  # fmt: skip
+    write_cup_report(out, design.name, before, after, check3d, settings)
+    others = {k: coning(design, cg, model=k) for k in ("linear", "shell") if k != args.coning}
+    save_cup_figures(out, {args.coning: con, **others}, before, after, design.m, settings)
+    final = after if after is not None else before
+    bad = final.any_interference or (check3d is not None and check3d.any_interference)
+    j, zw = final.worst
+    print(f"cup of {design.name}: {'unmodified' if after is None else 'modified'} {final.verdict()}, least clearance "
+          f"{j * 1e3:+.3f} µm at z = {zw:.2f} mm"
+          + (f"; 3-D check {'INTERFERENCE' if check3d.any_interference else 'clear'}" if check3d else "")
+          + f" -> {out / 'cup.md'}")  # fmt: skip
+    return 3 if bad else 0
+
+
 def cmd_hob(args: argparse.Namespace) -> int:
     """The generating rack of the FS teeth and whether it can cut them; exit 3 if not."""
     from .io.hob_files import plot_rack, write_rack_files
@@ -893,6 +954,7 @@ def cmd_tolerance(args: argparse.Namespace) -> int:
     curve = interference_curve(design, spec, [0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0], n=n_scan, seed=args.seed,
                                model=model)  # fmt: skip
     paths = write_tolerance_report(res, out, curve=curve, widest=widest)
+    _refresh_html(out)
     _status.done()
     sm = res.summary()
     b = sm["backlash_um"]
@@ -1003,6 +1065,7 @@ def cmd_strength(args: argparse.Namespace) -> int:
             "stiffness": {"torques_Nm": curve.torques_Nm, "theta_mean_rad": curve.theta_mean_rad},
             "tooth_root": None if root is None else root.as_dict()}  # fmt: skip
     paths = write_strength_report(out, data, figs)
+    _refresh_html(out)
     if root is not None:
         from .io.strength_plots import plot_tooth_stress
 
@@ -1185,6 +1248,34 @@ def build_parser() -> argparse.ArgumentParser:
                     help="flank samples of the rack, 20 to 5000 (default 400)")  # fmt: skip
     _fillet_args(sh)
     sh.set_defaults(func=cmd_hob)
+    sc3 = sub.add_parser(
+        "cup", help="cup flexspline: coning, backlash per section, longitudinal modification, 3-D check (exit 3)"
+    )
+    _design_args(sc3)
+    sc3.add_argument("--cup", default=None, metavar="K=V,...",
+                     help="cup proportions: length_factor, wall_factor, diaphragm_factor, boss_factor, "
+                          "boss_bore_factor, boss_height_factor, wg_position (0 open end .. 1 rear; default 0.5)")  # fmt: skip
+    sc3.add_argument("--coning", choices=["linear", "shell", "none"], default="linear",
+                     help="coning model: linear (inextensional, default), shell (semi-membrane wall with the "
+                          "diaphragm's bending), none (a ring: every section alike)")  # fmt: skip
+    sc3.add_argument("--sections", type=_int_flag(1, 201), default=11, metavar="N",
+                     help="sections over the face, 1 to 201 (default 11)")  # fmt: skip
+    sc3.add_argument("--design-at", type=_float_flag(-1.0, 1.0), default=None, metavar="ZETA",
+                     help="the section the CS is designed at, ζ = (z − z_wg)/b (default the WG plane)")  # fmt: skip
+    sc3.add_argument("--compensate", choices=["sections", "relief", "crowning", "taper", "none"], default="sections",
+                     help="longitudinal modification of the FS tooth thickness: per section (default, exact at "
+                          "every section), relief (a+bζ+c|ζ|), crowning (a+bζ+cζ²), taper (a+bζ) or none")  # fmt: skip
+    sc3.add_argument("--keep-addendum", action="store_true",
+                     help="no addendum taper (by default the tip follows the coning so h_e holds over the face)")  # fmt: skip
+    sc3.add_argument("--n-psi", type=_int_flag(8, 3600), default=360, metavar="N",
+                     help="WG angles of the section analysis, 8 to 3600 (default 360)")  # fmt: skip
+    sc3.add_argument("--check-3d", type=_int_flag(0, 3600), default=0, metavar="N",
+                     help="also intersect the coned 3-D teeth with the CS in manifold3d at N WG angles (0: off)")  # fmt: skip
+    sc3.add_argument("--formats", default="", metavar="LIST",
+                     help="write the modified flexspline ring as a lofted solid: step,stl")  # fmt: skip
+    sc3.add_argument("--loft-sections", type=_int_flag(2, 41), default=5, metavar="N",
+                     help="sections of the lofted solid, 2 to 41 (default 5)")  # fmt: skip
+    sc3.set_defaults(func=cmd_cup)
     st = sub.add_parser("tolerance", help="Monte Carlo of the as-made drive under ISO 1328-1 tolerances")
     _design_args(st)
     st.add_argument("--grade", type=_int_flag(1, 11), default=None, metavar="G",

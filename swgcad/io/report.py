@@ -98,8 +98,9 @@ def summary_rows(analyses: dict[str, Any]) -> list[list[str]]:
     return [[label] + [cell(key, fmt, s) for s in sums.values()] for key, label, fmt in _ROWS]
 
 
-def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
-    """``report.md``, ``report.json`` and the figures (PNG + SVG) for one or more analyses."""
+def write_analysis_report(analyses: dict[str, Any], out, *, html: bool = True) -> dict[str, Any]:
+    """``report.md``, ``report.json``, the figures (PNG + SVG) and, with ``html``, ``report.html``
+    (with ``assembly.glb``, :mod:`swgcad.io.html_report`) for one or more analyses."""
     from pathlib import Path
 
     from .._io import write_text_atomic
@@ -167,6 +168,7 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
         name: {
             "design": a.design.to_dict(),
             "summary": a.summary(),
+            "summary_rows": [[r[0], r[1 + i]] for r in rows],
             "settings": a.settings,
             "backlash": {
                 "psi_deg": np.degrees(a.backlash.psi),
@@ -174,13 +176,26 @@ def write_analysis_report(analyses: dict[str, Any], out) -> dict[str, Any]:
                 "J_left_um": a.backlash.J_left * 1e3,
                 "phi1_deg": np.degrees(a.backlash.phi1),
                 "j_right_um": a.backlash.j_right * 1e3,
+                "j_left_um": a.backlash.j_left * 1e3,
                 "engaged": a.backlash.engaged,
                 "in_contact": a.backlash.in_contact,
             },  # fmt: skip
+            "per_tooth": a.backlash.per_tooth(kinematics(a.design), 0.0),
+            "conjugate": {
+                "mapping": a.conjugate.settings["mapping"],
+                "s_mm": a.conjugate.s,
+                "phi1_deg": np.degrees(a.conjugate.phi1),
+                "branch": a.conjugate.branch,
+                "on_cs": a.conjugate.valid,
+            },  # fmt: skip
         }
-        for name, a in analyses.items()
+        for i, (name, a) in enumerate(analyses.items())
     }
     write_json(out / "report.json", data)
+    if html:
+        from .html_report import write_html_report
+
+        write_html_report(out, analyses)
     return to_jsonable({n: a.summary() for n, a in analyses.items()})
 
 
