@@ -38,7 +38,8 @@ def plot_heatmap(values: NDArray[np.float64], sizes: Sequence[int], ratios: Sequ
     v = np.asarray(values, dtype=float)
     if v.shape != (len(sizes), len(ratios)):
         raise ValueError(f"values of shape {v.shape}, expected {(len(sizes), len(ratios))}")
-    fig, ax = plt.subplots(figsize=(1.3 * len(ratios) + 3.2, 0.62 * len(sizes) + 2.4))
+    height = 0.62 * len(sizes) + 2.4
+    fig, ax = plt.subplots(figsize=(1.3 * len(ratios) + 3.2, height))
     finite = v[np.isfinite(v)]
     if finite.size:
         lo, hi = float(finite.min()), float(finite.max())
@@ -64,7 +65,7 @@ def plot_heatmap(values: NDArray[np.float64], sizes: Sequence[int], ratios: Sequ
     ax.set_ylabel("size (pitch diameter, 0.1 in)")
     fig.colorbar(im, ax=ax, label=label)
     ax.set_title(title or label)
-    fig.subplots_adjust(bottom=0.22)
+    fig.subplots_adjust(bottom=min(0.3, 1.0 / height))  # room for the axis label and the settings footer
     _footer(fig, settings)
     return fig
 

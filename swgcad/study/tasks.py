@@ -28,7 +28,7 @@ from .spec import SCHEMA, Job, flat_design
 
 __all__ = ["run_job", "RUN_COLUMNS", "TASKS"]
 
-RUN_COLUMNS = ("run.elapsed_s", "run.worker")
+RUN_COLUMNS = ("run.elapsed_s", "run.cpu_s", "run.worker")
 """Columns that depend on the run (timing, which worker), not on the design: left out when two
 runs are compared."""
 
@@ -183,7 +183,7 @@ def _message(err: BaseException) -> str:
 
 def run_job(job: Job) -> dict[str, Any]:
     """Compute ``job``'s design (module docstring); returns its row (plain Python values)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"index": job.index, "key": job.key, "name": job.name, "schema": SCHEMA}
     row |= dict(job.labels)
     row["changes_json"] = json.dumps(dict(job.changes), sort_keys=True)
@@ -220,5 +220,6 @@ def run_job(job: Job) -> dict[str, Any]:
     row["status"] = "failed" if errors else "ok"
     row["error"] = "; ".join(errors) if errors else None
     row["run.elapsed_s"] = time.perf_counter() - t0
+    row["run.cpu_s"] = time.process_time() - c0  # below elapsed_s when the core is shared
     row["run.worker"] = f"{socket.gethostname()}:{os.getpid()}"
     return row

@@ -1,0 +1,90 @@
+"""Speed of design studies (issue 16; run by ``make bench``, not by ``make test``).
+
+Throughput on 2 local worker processes against 1 (the clusters started and warmed up before the
+clock runs), the cost of one design, and the scheduler's overhead per task: the wall time of a
+1-worker run less the sum of its tasks' own times, per task, and the round trip of a no-op task.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+
+import pyarrow.parquet as pq
+import pytest
+
+from swgcad.study import run_study, study_from_dict
+
+pytestmark = pytest.mark.benchmark
+
+N = 12
+
+
+def _study(name: str, n: int = N):
+    """n designs of the meshing summary (n_psi 90) and the zones: about 0.8 s each here."""
+    return study_from_dict({"name": name, "base": "paper-optimized", "compute": ["zones", "summary"],
+                            "vary": {"method": "grid", "fields": {
+                                "wave_generator.deflection_coeff": {"start": 0.97, "stop": 1.03, "num": n}}}})  # fmt: skip
+
+
+def _cluster(n: int):
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)  # fmt: skip
+    return cluster, Client(cluster, set_as_default=False)
+
+
+def _timed(client, tmp_path, tag: str) -> tuple[float, list[dict]]:
+    run_study(_study(f"warm-{tag}", 2), tmp_path / f"warm-{tag}", client=client)  # imports on every worker
+    t0 = time.perf_counter()
+    res = run_study(_study(f"bench-{tag}"), tmp_path / tag, client=client)
+    wall = time.perf_counter() - t0
+    rows = pq.read_table(res.path).to_pylist()
+    assert res.ran == N and all(r["status"] == "ok" for r in rows)
+    return wall, rows
+
+
+def test_bench_two_workers_vs_one(benchmark, tmp_path):
+    """Issue 16: throughput with 2 local workers ≥ 1.6× one worker (2-core machine)."""
+    assert len(os.sched_getaffinity(0)) >= 2, "needs 2 cores"
+    c1, cl1 = _cluster(1)
+    try:
+        t1, rows1 = _timed(cl1, tmp_path, "one")
+        # the scheduler's round trip of a no-op task, 500 of them on one worker
+        t0 = time.perf_counter()
+        cl1.gather(cl1.map(abs, range(500), pure=False))
+        noop_ms = (time.perf_counter() - t0) / 500 * 1e3
+    finally:
+        cl1.close()
+        c1.close()
+    c2, cl2 = _cluster(2)
+    try:
+        t2 = benchmark.pedantic(lambda: _timed(cl2, tmp_path / f"r{time.monotonic_ns()}", "two")[0], rounds=1)
+    finally:
+        cl2.close()
+        c2.close()
+    cost = sum(r["run.elapsed_s"] for r in rows1) / N
+    cpu = sum(r["run.cpu_s"] for r in rows1) / N  # below cost when other processes share the cores
+    load = os.getloadavg()[0]
+    overhead_ms = (t1 - sum(r["run.elapsed_s"] for r in rows1)) / N * 1e3
+    speedup = (N / t2) / (N / t1)
+    benchmark.extra_info.update({"designs": N, "one_worker_s": t1, "two_workers_s": t2, "speedup": speedup,
+                                 "cost_per_design_s": cost, "cpu_per_design_s": cpu, "load_average_1min": load,
+                                 "overhead_per_task_ms": overhead_ms,
+                                 "noop_round_trip_ms": noop_ms,
+                                 "estimate_1e6_designs_2_workers_h": 1e6 * (cost + overhead_ms / 1e3) / 2 / 3600})  # fmt: skip
+    print(f"\n{N} designs: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s, speed-up {speedup:.2f}; cost per design "
+          f"{cost:.3f} s ({cpu:.3f} s CPU); overhead {overhead_ms:.1f} ms/task (study), no-op round trip "
+          f"{noop_ms:.2f} ms; load average {load:.2f}")  # fmt: skip
+    assert speedup >= 1.6
+
+
+def test_bench_serial_cost_per_design(benchmark, tmp_path):
+    """The cost of one design (zones + summary at n_psi 90) in this process, no Dask."""
+    count = iter(range(100))
+    res = benchmark.pedantic(lambda: run_study(_study(f"serial-{next(count)}", 4), tmp_path / str(time.monotonic_ns()),
+                                               serial=True), rounds=2)  # fmt: skip
+    assert res.ran == 4
+    assert benchmark.stats.stats.median / 4 < 5.0
