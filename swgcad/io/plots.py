@@ -601,12 +601,13 @@ def plot_render(meshes: dict[str, tuple[Any, Any, tuple[float, float, float]]], 
                 polys = list(tri)
             if not polys:
                 continue
-            nrm = np.array([np.cross(p[1] - p[0], p[2] - p[0]) for p in polys])
+            first3 = tri if box is None else np.array([p[:3] for p in polys])  # the plane of each polygon
+            nrm = np.cross(first3[:, 1] - first3[:, 0], first3[:, 2] - first3[:, 0])
             nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
             shade = 0.35 + 0.65 * np.abs(nrm @ light)
             cols = np.clip(np.asarray(rgb)[None, :] * shade[:, None], 0, 1)
             ax.add_collection3d(Poly3DCollection(polys, facecolors=cols, edgecolors="none", linewidths=0))
-            allp = np.vstack(polys)
+            allp = tri.reshape(-1, 3) if box is None else np.vstack(polys)
             lo, hi = np.minimum(lo, allp.min(0)), np.maximum(hi, allp.max(0))
         if box is not None:
             lo, hi = box
