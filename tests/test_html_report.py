@@ -66,6 +66,31 @@ def test_glb_holds_the_parts_and_frames_that_pair_and_close(report_dir):
     assert bb[1][2] - bb[0][2] == pytest.approx(10.0)  # the face width
 
 
+@pytest.mark.parametrize("psi_deg", [0.0, 41.0, 173.0, 359.0])
+def test_viewer_frames_are_the_deformed_flexspline_tooth_0_first(psi_deg):
+    """The viewer's own (vectorised) posing of the teeth is deformed_fs_outline's, point for point,
+    sampled the same way, starting at tooth 0 and running counter-clockwise."""
+    from scipy.spatial import cKDTree
+
+    from swgcad import preset
+    from swgcad.geometry.profile import sample_segment
+    from swgcad.io.html_report import FS_SAMPLES, _fs_frames
+    from swgcad.meshing.deformed import deformed_fs_outline
+
+    d = preset("paper-optimized")
+    psi = math.radians(psi_deg)
+    frame = _fs_frames(d, np.array([psi]))[0]
+    ref = np.vstack([sample_segment(s, FS_SAMPLES.get(s.label, 3)) for s in deformed_fs_outline(d, psi).outer])
+    assert frame.shape == ref.shape
+    assert cKDTree(ref).query(frame)[0].max() < 1e-9 and cKDTree(frame).query(ref)[0].max() < 1e-9
+    ang = np.unwrap(-np.arctan2(frame[:, 0], frame[:, 1]))  # counter-clockwise angle
+    assert ang[-1] - ang[0] == pytest.approx(2 * math.pi, abs=0.05)
+    tooth0 = -(d.gear.z_circ / d.gear.z_flex) * psi + psi  # tooth 0's angle, clockwise from +Y
+    per = len(frame) // d.gear.z_flex
+    mid = frame[:per].mean(axis=0)
+    assert abs(np.angle(np.exp(1j * (math.atan2(mid[0], mid[1]) - tooth0)))) < math.pi / d.gear.z_flex
+
+
 def test_the_page_loads_nothing_from_outside(report_dir):
     html = (report_dir / "report.html").read_text(encoding="utf-8")
     assert not re.search(r"<(script|link|img|iframe)[^>]+(src|href)=", html, re.I)

@@ -103,28 +103,32 @@ def _cs_ring(cs) -> NDArray[np.float64]:
     return np.vstack([rotate_cw(one, j * pitch) for j in range(cs.z)])[::-1]
 
 
-def _fs_frame(design, psi: float, tooth_angles: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The deformed flexspline's outline at ψ (rad), sampled with a fixed count per segment and
-    starting at tooth 0 (so every frame pairs point for point), counter-clockwise, (N, 2) mm."""
-    from ..geometry.profile import sample_segment
-    from ..meshing.deformed import deformed_fs_outline
+def _fs_frames(design, psis: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """The deformed flexspline's outline at each WG angle ψ (rad), counter-clockwise from tooth 0,
+    (N, 2) mm: every tooth posed as :func:`~swgcad.meshing.deformed.deformed_fs_outline` poses
+    it (M21 at its φ1, turned to the CS tooth space it engages), sampled with a fixed count per
+    segment (:data:`FS_SAMPLES`), neighbouring teeth joined by a straight root land.  Tooth by
+    tooth and point by point, the frames pair (tests/test_html_report.py holds them against
+    deformed_fs_outline)."""
+    from ..geometry.frames import apply_pose, fold_lobes, rotate_cw
+    from ..geometry.profile import flex_tooth, sample_segment
+    from ..meshing.kinematics import kinematics
 
-    dfs = deformed_fs_outline(design, psi)
-    blocks: list[list[Any]] = [[]]
-    for seg in dfs.outer:
-        blocks[-1].append(seg)
-        if seg.label == "root land":
-            blocks.append([])
-    blocks = [b for b in blocks if b]
-    if len(blocks) != len(tooth_angles):
-        raise ValueError(f"{len(blocks)} tooth blocks in the deformed outline, {len(tooth_angles)} teeth")
-    # which block is tooth 0: the block whose tip centre is nearest the tooth's (rigid) position
-    tips = np.array([np.mean([s.start, s.end], axis=0) for b in blocks for s in b if s.label == "tip"])
-    ang = np.arctan2(tips[:, 0], tips[:, 1])
-    first = int(np.argmin(np.abs(np.angle(np.exp(1j * (ang - tooth_angles[0]))))))
-    blocks = blocks[first:] + blocks[:first]
-    pts = [sample_segment(s, FS_SAMPLES.get(s.label, 3)) for b in blocks for s in b]
-    return np.vstack(pts)
+    kin, tooth = kinematics(design), flex_tooth(design)
+    z1, z2 = kin.z1, kin.z2
+    segs = tooth.outline()[1:-1]  # root corner to root corner: the root half-arcs become lands
+    one = np.vstack([sample_segment(sg, FS_SAMPLES.get(sg.label, 3)) for sg in segs] + [np.array([segs[-1].end])])
+    seq = np.r_[0, np.arange(z1 - 1, 0, -1)]  # tooth 0, then counter-clockwise (decreasing angle)
+    out = []
+    for psi in psis:
+        raw = 2 * math.pi * seq / z1 - (z2 / z1) * psi  # undeformed angle from the WG major axis
+        phi_f, lobe = fold_lobes(raw)
+        beta, ox, oy = kin.pose(kin.phi1_of_phi(phi_f))
+        A = psi + lobe * math.pi + (z1 / z2) * phi_f  # the CS tooth space it engages
+        posed = rotate_cw(apply_pose(one[None], beta[:, None], ox[:, None], oy[:, None]), A[:, None])
+        land = 0.5 * (posed[:, -1] + np.roll(posed[:, 0], -1, axis=0))  # the root land's midpoint
+        out.append(np.concatenate([posed, land[:, None]], axis=1).reshape(-1, 2))
+    return out
 
 
 def assembly_glb(design, cs, n_frames: int = N_FRAMES) -> tuple[bytes, dict[str, Any]]:
@@ -150,13 +154,9 @@ def assembly_glb(design, cs, n_frames: int = N_FRAMES) -> tuple[bytes, dict[str,
     cam = cam_outline_points(design, 0.08 * design.r_m)[:-1][::2]
     wg_in = _circle_at(cam, 0.3 * design.r_m)
     psis = np.linspace(0.0, 2 * math.pi, n_frames + 1)
-    frames = []
-    for psi in psis:
-        # tooth i's rigid angle at ψ (clockwise from +Y): its undeformed angle, the FS turned back
-        rigid = 2 * math.pi * np.arange(z1) / z1 - (z2 / z1) * psi + psi
-        outline = _fs_frame(design, float(psi), rigid)
-        # the bore: the neutral curve − t/2 (WG frame) turned to ψ, at the outline's polar angles
-        frames.append((outline, _paired(outline, rotate_cw(neutral_offset(design, -g.rim_mm / 2)[:-1], psi))))
+    bore = neutral_offset(design, -g.rim_mm / 2)[:-1]  # the neutral curve − t/2, WG frame
+    # each frame's bore: turned to ψ, at the polar angles of the outline's points
+    frames = [(o, _paired(o, rotate_cw(bore, psi))) for o, psi in zip(_fs_frames(design, psis), psis)]
     scene = trimesh.Scene()
 
     def mesh(name, V, F):
