@@ -513,8 +513,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def _refresh_html(out: Path) -> None:
-    """Rewrite the report.html of an ``analyze`` run in ``out`` so it shows the JSON just written."""
-    if (Path(out) / "report.json").is_file():
+    """Rewrite report.html in ``out`` (of ``analyze`` or ``design``) so it shows the JSON just written."""
+    if (Path(out) / "report.json").is_file() or (Path(out) / "cad_report.json").is_file():
         from .io.html_report import write_html_report
 
         write_html_report(out)
@@ -748,6 +748,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     write_json(out / "cad_report.json", {"design": design.to_dict(), "parts": parts.report, "exports": written,
                                           "chord_mm": chord_mm, "wg_angle_deg": args.wg_angle_deg,
                                           "as_made": as_made})  # fmt: skip
+    _refresh_html(out)
     r = parts.report
     rows = [
         ("flexspline", f"volume {r['fs_volume_mm3']:.3f} mm3, bore {r['fs_bore_diameter_mm']:.4f} mm"),
