@@ -155,7 +155,10 @@ n_grid = 91
 
 
 def test_every_setting_is_in_the_row_and_the_table(tmp_path):
-    res = run_study(_write(tmp_path / "s.toml", ZONES), tmp_path / "o", serial=True)
+    calls = []
+    res = run_study(_write(tmp_path / "s.toml", ZONES), tmp_path / "o", serial=True,
+                    progress=lambda done, total: calls.append((done, total)))  # fmt: skip
+    assert calls == [(i, 6) for i in range(7)]  # the progress callback: every row, from the skipped ones on
     t = pq.read_table(res.path)
     assert t.num_rows == 6
     r = t.to_pylist()[0]
@@ -382,3 +385,59 @@ def test_bad_study_flags_exit_2_with_one_line(argv, needle, tmp_path, capsys):
 def test_the_example_studies_load():
     for p in sorted((ROOT / "studies").glob("*.toml")):
         assert load_study(p).n >= 1, p
+
+
+# --------------------------------------------------------------------------- the tasks, against the API
+def test_each_task_reports_what_the_api_computes(tmp_path):
+    """One design through zones, summary, check, strength and tolerance: every number in the row is
+    the one the library's own call gives for that design and those settings."""
+    from swgcad.analysis.summary import analyze
+    from swgcad.check.design import check_design
+    from swgcad.manufacture.montecarlo import ToleranceSpec, monte_carlo
+    from swgcad.meshing.conjugate import solve
+    from swgcad.params import preset
+    from swgcad.strength.reduced import ReducedStrength, reduced_rating
+    from swgcad.study import run_job
+
+    st = study_from_dict({"base": "paper-optimized", "compute": ["zones", "summary", "check", "strength", "tolerance"],
+                          "vary": {"method": "list", "designs": [{"wave_generator.deflection_coeff": 1.01}]},
+                          "summary": {"n_psi": 12}, "check": {"n_psi": 12},
+                          "tolerance": {"samples": 16, "seed": 7, "n_psi": 24, "n_grid": 61}})  # fmt: skip
+    job = st.jobs()[0]
+    row = run_job(job)
+    assert row["status"] == "ok", row["error"]
+    d = preset("paper-optimized").with_(name=job.name, **{"wave_generator.deflection_coeff": 1.01})
+    z = {zz.branch: zz for zz in solve(d).zones}
+    assert row["zones.branch1_s_max_mm"] == z[1].s_max_mm and row["zones.branch2_points"] == z[2].n_points
+    s = analyze(d, n_psi=12).summary()
+    assert row["summary.j_min_um"] == s["j_min_um"] and row["summary.effective_height_mm"] == s["effective_height_mm"]
+    assert row["summary.g2_um"] == s["g2_um"] and row["summary.interference"] is (s["interference"] is not None)
+    c = check_design(d, n_psi=12)
+    assert (
+        row["check.interferes"] is c.interferes
+        and row["check.min_clearance_um"] == float(c.min_clearance_mm.min()) * 1e3
+    )
+    r = reduced_rating(d, "4340", 1.5, fillet_coeff=ReducedStrength().fillet_coeff(d), load="exact", n_psi=4)
+    assert row["strength.rated_torque_Nm"] == r.torque_Nm and row["strength.root_Nm"] == r.root_Nm
+    dt = d.with_(**{"analysis.flank_allowance_um": 10.0})
+    mc = monte_carlo(dt, ToleranceSpec.from_iso(5, dt, extrapolate=True), n=16, seed=7, n_psi=24, n_grid=61).summary()
+    assert row["tolerance.p_interference"] == mc["p_interference"]
+    assert row["tolerance.backlash_p50_um"] == mc["backlash_um"]["p50"]
+    assert row["settings.tolerance.seed"] == 7 and row["settings.check.n_psi"] == 12
+
+
+def test_the_fe_strength_model_rates_the_tooth_root_by_the_fe():
+    from swgcad.params import preset
+    from swgcad.strength.materials import material
+    from swgcad.strength.rating import tooth_root_rating
+    from swgcad.study import run_job
+
+    st = study_from_dict({"base": "paper-optimized", "compute": ["strength"], "strength": {"model": "fe"},
+                          "vary": {"method": "list", "designs": [{"fillets.fs_root": 0.4684}]}})  # fmt: skip
+    job = st.jobs()[0]
+    row = run_job(job)
+    assert row["status"] == "ok", row["error"]
+    d = preset("paper-optimized").with_(name=job.name, **{"fillets.fs_root": 0.4684})
+    root = tooth_root_rating(d, material("4340"), 0.0, s_min=1.5, n_psi=4).rated_torque_Nm
+    assert row["strength.root_Nm"] == root and row["strength.fillet_coeff"] == 0.4684
+    assert row["strength.rated_torque_Nm"] == min(root, row["strength.rim_Nm"])
