@@ -295,3 +295,34 @@ def test_report_in_a_headless_browser(full_report, tmp_path):
         assert remote == []
     finally:
         d.quit()
+
+
+@pytest.mark.slow
+def test_design_page_in_a_headless_browser(tmp_path):
+    """``swgcad design`` writes report.html too: the 3-D viewer (sized by the parts' report), the
+    parts' table and every export setting."""
+    d = _driver()  # skips first when chromium is missing
+    try:
+        assert main(["design", "--preset", "paper-optimized", "--formats", "stl", "--out", str(tmp_path)]) == 0
+        cad = json.loads((tmp_path / "cad_report.json").read_text())
+        d.get((tmp_path / "report.html").as_uri())
+        _wait(
+            d, "return window.SWGCAD && SWGCAD.ready && SWGCAD.viewer && (SWGCAD.viewer.ready || SWGCAD.viewer.error)"
+        )
+        assert d.execute_script("return [SWGCAD.errors, SWGCAD.viewer.error]") == [[], None]
+        assert d.execute_script("return SWGCAD.data.viewer.sizes") == {
+            k: cad["parts"][k] for k in ("cs_outer_diameter_mm", "wg_bearing_mm", "wg_shaft_diameter_mm")
+        }
+        rows = d.find_elements("css selector", "#cad-parts tbody tr")
+        assert len(rows) == len(cad["parts"])
+        canvas = d.find_element("id", "viewer")
+        d.execute_script("arguments[0].scrollIntoView({block: 'center'}); SWGCAD.viewer.setPsi(30)", canvas)
+        img = _png(canvas.screenshot_as_png)
+        assert (np.abs(img - np.array([247, 248, 250])).sum(axis=2) > 30).mean() > 0.2
+        text = d.find_element("css selector", "details[data-settings='cad.settings']").get_attribute("textContent")
+        assert "chord_mm" in text and "wg_angle_deg" in text
+        for sec in ("backlash", "conjugate", "teeth"):  # no analysis in this folder: those sections stay hidden
+            assert "hidden" in d.find_element("id", sec).get_attribute("class")
+        assert not [e for e in d.get_log("browser") if e["level"] == "SEVERE"]
+    finally:
+        d.quit()

@@ -44,6 +44,7 @@ COLOURS = {
     "wave_generator": (0.92, 0.58, 0.18, 1.0),
 }
 
+_SIZES = ("cs_outer_diameter_mm", "wg_bearing_mm", "wg_shaft_diameter_mm")
 _JSON_FILES = {"optimize": "optimize.json", "strength": "strength.json", "tolerance": "tolerance.json"}
 
 
@@ -131,10 +132,13 @@ def _fs_frames(design, psis: NDArray[np.float64]) -> list[NDArray[np.float64]]:
     return out
 
 
-def assembly_glb(design, cs, n_frames: int = N_FRAMES) -> tuple[bytes, dict[str, Any]]:
+def assembly_glb(
+    design, cs, n_frames: int = N_FRAMES, parts: dict[str, Any] | None = None
+) -> tuple[bytes, dict[str, Any]]:
     """The assembly as a GLB (trimesh) and its description for the viewer.
 
-    ``cs`` : the measured CS curve (``analysis.cs``).  Returns (GLB bytes, meta) with meta =
+    ``cs`` : the measured CS curve (``analysis.cs``); ``parts`` : the report of
+    :func:`swgcad.build` (outer diameter, bearing, shaft), else its defaults.  Returns (GLB bytes, meta) with meta =
     {frames_psi_deg, face_width_mm, n_outline, parts}.  The flexspline frame k (ψ = 360·k/n
     degrees, k = 0…n, the last one the first again, its teeth moved on by z2 − z1) is the
     point cloud ``flexspline_frame_kk``: the outline then the bore at z = 0.
@@ -149,10 +153,11 @@ def assembly_glb(design, cs, n_frames: int = N_FRAMES) -> tuple[bytes, dict[str,
     z1, z2 = g.z_flex, g.z_circ
     # CS: the toothed loop inside, the rim outside (the default outer diameter of swgcad.build)
     cs_in = _cs_ring(cs)
-    cs_out = _circle_at(cs_in, g.r2 + 0.1 * g.r2 + 3 * g.module_mm)
-    # WG: the cam (the FS bore less a bearing section of 0.08·r_m) and the shaft bore, at ψ = 0
-    cam = cam_outline_points(design, 0.08 * design.r_m)[:-1][::2]
-    wg_in = _circle_at(cam, 0.3 * design.r_m)
+    p = parts or {}  # the sizes of swgcad.build's report (cad_report.json "parts"), else its defaults
+    cs_out = _circle_at(cs_in, p.get("cs_outer_diameter_mm", 2 * (g.r2 + 0.1 * g.r2 + 3 * g.module_mm)) / 2)
+    # WG: the cam (the FS bore less a bearing section, 0.08·r_m by default) and the shaft bore, at ψ = 0
+    cam = cam_outline_points(design, p.get("wg_bearing_mm", 0.08 * design.r_m))[:-1][::2]
+    wg_in = _circle_at(cam, p.get("wg_shaft_diameter_mm", 0.6 * design.r_m) / 2)
     psis = np.linspace(0.0, 2 * math.pi, n_frames + 1)
     bore = neutral_offset(design, -g.rim_mm / 2)[:-1]  # the neutral curve − t/2, WG frame
     # each frame's bore: turned to ψ, at the polar angles of the outline's points
@@ -172,7 +177,7 @@ def assembly_glb(design, cs, n_frames: int = N_FRAMES) -> tuple[bytes, dict[str,
     for k, (outline, bore) in enumerate(frames):
         pc = trimesh.PointCloud(np.hstack([np.vstack([outline, bore]), np.zeros((2 * len(outline), 1))]))
         scene.add_geometry(pc, geom_name=f"flexspline_frame_{k:02d}", node_name=f"flexspline_frame_{k:02d}")
-    meta = {"frames_psi_deg": [float(x) for x in np.degrees(psis)], "face_width_mm": b, "n_outline": len(frames[0][0]),
+    meta = {"design": design.to_dict(), "sizes": {k: p.get(k) for k in _SIZES}, "frames_psi_deg": [float(x) for x in np.degrees(psis)], "face_width_mm": b, "n_outline": len(frames[0][0]),
             "parts": list(COLOURS), "z_flex": z1, "z_circ": z2, "r2_mm": g.r2,
             "outer_radius_mm": float(np.hypot(*cs_out[0])),
             "samples": {"fs_per_segment": FS_SAMPLES, "cs_per_pitch": CS_SAMPLES_PER_PITCH, "n_frames": n_frames}}  # fmt: skip
@@ -210,32 +215,54 @@ def _json_script(obj: Any) -> str:
 
 
 def write_html_report(out: str | Path, analyses: dict[str, Any] | None = None, *, with_3d: bool = True) -> Path:
-    """``report.html`` in ``out`` from the ``report.json`` there (and ``optimize.json``,
-    ``strength.json``, ``tolerance.json`` when present).  With ``analyses`` (the MeshAnalysis
-    objects that report.json was written from) the assembly meshes are built from the first one
-    and ``assembly.glb`` is written; without, an ``assembly.glb`` already in ``out`` is reused,
-    else the CS is measured again from the design in report.json.  Returns the path."""
+    """``report.html`` in ``out`` from the JSON files there: ``report.json`` (``swgcad analyze``)
+    and/or ``cad_report.json`` (``swgcad design``), and ``optimize.json``, ``strength.json``,
+    ``tolerance.json`` when present and about the same design.
+
+    With ``analyses`` (the MeshAnalysis objects report.json was written from) the assembly meshes
+    are built from the first one's CS; without, an ``assembly.glb`` in ``out`` made for the same
+    design is reused, else the CS is measured again from the design in the JSON.  The GLB is
+    written beside the page.  Returns the path of the page."""
     from .._io import write_atomic, write_text_atomic
+    from ..errors import ParameterError
     from .tables import to_jsonable
 
     out = Path(out)
-    report = json.loads((out / "report.json").read_text(encoding="utf-8"))
-    extra = {}
-    designs = {r.get("design", {}).get("name") for r in report.values()}
-    for key, name in _JSON_FILES.items():
+
+    def load(name: str) -> Any:
         p = out / name
-        if p.is_file():
-            try:
-                side = json.loads(p.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                continue  # a damaged side file does not stop the report; its section is left out
-            if _design_of(key, side) in designs:  # only results of a design this report is about
-                extra[key] = side
+        if not p.is_file():
+            return None
+        try:
+            return json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None  # a damaged side file does not stop the report; its section is left out
+
+    report = load("report.json") or {}
+    cad = load("cad_report.json")
+    if not report and not cad:
+        raise ParameterError("out", str(out), "a folder with the report.json of swgcad analyze or the "
+                             "cad_report.json of swgcad design")  # fmt: skip
+    designs = {r.get("design", {}).get("name") for r in report.values()} if report else set()
+    if cad is not None and report and (cad.get("design") or {}).get("name") not in designs:
+        cad = None  # the CAD files of another design
+    if cad is not None and not report:
+        designs = {(cad.get("design") or {}).get("name")}
+    extra: dict[str, Any] = {"cad": cad} if cad is not None else {}
+    for key, name in _JSON_FILES.items():
+        side = load(name)
+        if side is not None and _design_of(key, side) in designs:  # only results of this report's design
+            extra[key] = side
+    design_dict = next(iter(report.values()))["design"] if report else cad["design"]
     glb_b64, meta = None, None
     if with_3d:
         glb_path = out / "assembly.glb"
-        first = next(iter(report.values()))
-        if analyses or not glb_path.is_file():
+        old = glb_path.read_bytes() if glb_path.is_file() and not analyses else None
+        old_meta = _glb_meta(old) if old else None
+        sizes = {k: (cad or {}).get("parts", {}).get(k) for k in _SIZES}
+        if old is not None and old_meta and old_meta.get("design") == design_dict and old_meta.get("sizes") == sizes:
+            glb, meta = old, old_meta
+        else:
             if analyses:
                 a = next(iter(analyses.values()))
                 design, cs = a.design, a.cs
@@ -243,31 +270,34 @@ def write_html_report(out: str | Path, analyses: dict[str, Any] | None = None, *
                 from ..meshing.cs import cs_curve
                 from ..params import design_from_dict
 
-                design = design_from_dict(first["design"])
+                design = design_from_dict(design_dict)
                 cs = cs_curve(design)
-            glb, meta = assembly_glb(design, cs)
+            glb, meta = assembly_glb(design, cs, parts=(cad or {}).get("parts"))
 
             def _write(tmp: Path, data: bytes = glb) -> None:
                 tmp.write_bytes(data)
 
             write_atomic(glb_path, _write)
-        else:
-            glb = glb_path.read_bytes()
-            meta = _glb_meta(glb)
         glb_b64 = base64.b64encode(glb).decode("ascii")
     data = to_jsonable({"report": report, **extra, "viewer": meta})
-    names = list(report)
+    names = list(report) or sorted(n for n in designs if n)
     settings_html = []
     for name, r in report.items():
         settings_html.append(_settings_table(f"{name}: analysis settings", r.get("settings", {}), f"{name}.settings"))
         settings_html.append(_settings_table(f"{name}: design", r.get("design", {}), f"{name}.design"))
+    if cad is not None:
+        if not report:
+            settings_html.append(_settings_table(f"{names[0]}: design", cad.get("design", {}), f"{names[0]}.design"))
+        cad_settings = {k: v for k, v in cad.items() if k not in ("design", "parts", "exports")}
+        settings_html.append(_settings_table("CAD export settings", cad_settings, "cad.settings"))
     for key in ("optimize", "strength", "tolerance"):
         if key in extra and isinstance(extra[key].get("settings"), dict):
             settings_html.append(_settings_table(f"{key} settings", extra[key]["settings"], f"{key}.settings"))
     if meta:
-        settings_html.append(_settings_table("3-D viewer meshes", meta, "viewer"))
+        shown = {k: v for k, v in meta.items() if k != "design"}  # the design is shown above
+        settings_html.append(_settings_table("3-D viewer meshes", shown, "viewer"))
     page = _PAGE.format(
-        title=html.escape("swgcad report: " + " vs ".join(names)),
+        title=html.escape(("swgcad report: " if report else "swgcad design: ") + " vs ".join(names)),
         css=_asset("report.css"),
         data=_json_script(data),
         glb=glb_b64 or "",
@@ -310,7 +340,7 @@ Hover a plot for values, drag to zoom, double-click to reset, click a legend ent
 Click a table header to sort.</p></header>
 <nav id="toc"></nav>
 <main id="main">
-<section id="summary"><h2>Summary</h2><div id="summary-table"></div></section>
+<section id="summary" class="hidden"><h2>Summary</h2><div id="summary-table"></div></section>
 <section id="assembly" class="{viewer_display}"><h2>Assembly (3-D)</h2>
 <div class="viewer-box"><canvas id="viewer" width="960" height="560"></canvas>
 <div class="viewer-ui"><button id="play" type="button">pause</button>
@@ -318,10 +348,11 @@ Click a table header to sort.</p></header>
 <output id="psi-out">0°</output>
 <button id="view-zone" type="button">mesh zone</button><button id="view-all" type="button">whole drive</button>
 <span class="note">drag: turn, wheel: zoom</span></div></div></section>
-<section id="backlash"><h2>Backlash</h2><div class="chart" id="chart-backlash"></div>
+<section id="backlash" class="hidden"><h2>Backlash</h2><div class="chart" id="chart-backlash"></div>
 <div class="chart" id="chart-clearance"></div></section>
-<section id="conjugate"><h2>Conjugate zones</h2><div id="charts-conjugate"></div></section>
-<section id="teeth"><h2>Per-tooth clearance at ψ = 0</h2><div id="tables-teeth"></div></section>
+<section id="conjugate" class="hidden"><h2>Conjugate zones</h2><div id="charts-conjugate"></div></section>
+<section id="teeth" class="hidden"><h2>Per-tooth clearance at ψ = 0</h2><div id="tables-teeth"></div></section>
+<section id="cad" class="hidden"><h2>CAD parts</h2><div id="cad-table"></div><div id="cad-files"></div></section>
 <section id="pareto" class="hidden"><h2>Pareto front</h2><div class="chart" id="chart-pareto"></div></section>
 <section id="strength" class="hidden"><h2>Strength</h2><ul id="strength-lines"></ul>
 <div class="chart" id="chart-stiffness"></div></section>

@@ -287,8 +287,34 @@
   }
 
   function build() {
-    const rep = DATA.report, names = Object.keys(rep);
+    const rep = DATA.report || {}, names = Object.keys(rep);
     const toc = document.getElementById("toc");
+    if (names.length) analysis(rep, names);
+    cadSection();
+    sideFiles();
+    for (const sec of document.querySelectorAll("main > section")) {
+      if (sec.classList.contains("hidden")) continue;
+      const a = h("a", { href: "#" + sec.id }, toc, sec.querySelector("h2").textContent);
+      a.dataset.section = sec.id;
+    }
+    SW.ready = true;
+  }
+
+  function cadSection() {  // cad_report.json of swgcad design: the parts' report and the files
+    const cad = DATA.cad;
+    if (!cad) return;
+    show("cad");
+    const rows = Object.entries(cad.parts || {}).map(([k, v]) => ({ quantity: k, value: typeof v === "object" && v !== null ? JSON.stringify(v) : v }));
+    table(document.getElementById("cad-table"), "cad-parts", [{ key: "quantity", label: "quantity" }, { key: "value", label: "value" }], rows);
+    const files = ((cad.exports || {}).files || []).map((f) => String(f).split("/").pop());
+    if (files.length) {
+      const p = h("p", { class: "note" }, document.getElementById("cad-files"), "files written beside this page: ");
+      files.forEach((f, i) => { const a = h("a", { href: encodeURIComponent(f) }, p, f); if (i < files.length - 1) p.appendChild(document.createTextNode(", ")); });
+    }
+  }
+
+  function analysis(rep, names) {
+    for (const id of ["summary", "backlash", "conjugate", "teeth"]) show(id);
     // summary: the rows of report.md, one column per design
     const sumRows = [];
     const first = rep[names[0]];
@@ -338,6 +364,9 @@
       table(tt, `teeth-${n}`, [{ key: "tooth", label: "tooth", digits: 0 }, { key: "phi_deg", label: "φ (deg)", digits: 3 }, { key: "phi1_deg", label: "φ1 (deg)", digits: 3 },
         { key: "j_right_um", label: "j right (µm)", digits: 4, signed: true }, { key: "j_left_um", label: "j left (µm)", digits: 4, signed: true }], rows);
     });
+  }
+
+  function sideFiles() {
     // Pareto front (optimize.json)
     const opt = DATA.optimize;
     if (opt && opt.pareto && opt.pareto.J_um) {
@@ -381,12 +410,6 @@
       if (ic && ic.scales) chart(document.getElementById("chart-tolerance-curve"), { id: "tolerance-curve", title: "P(interference) against a scale k of every tolerance (95 % interval shaded)", xlabel: "tolerance scale k", ylabel: "P(interference)", xname: "k", yname: "P",
         series: [{ name: "P(interference)", x: ic.scales, y: ic.p_interference, ylo: ic.ci_low, yhi: ic.ci_high, markers: true }], ydomain: [-0.03, 1.03] });
     }
-    for (const sec of document.querySelectorAll("main > section")) {
-      if (sec.classList.contains("hidden")) continue;
-      const a = h("a", { href: "#" + sec.id }, toc, sec.querySelector("h2").textContent);
-      a.dataset.section = sec.id;
-    }
-    SW.ready = true;
   }
   try { build(); } catch (err) { SW.errors.push(String(err && err.stack || err)); throw err; }
 })();
