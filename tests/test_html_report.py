@@ -259,6 +259,8 @@ def test_report_in_a_headless_browser(full_report, tmp_path):
         assert sum(counts) == len(tol["per_sample"]["j_min_um"]) and hist.get_attribute("d")
         lines = [li.text for li in d.find_elements("css selector", "#strength-lines li")]
         assert lines == json.loads((full_report / "strength.json").read_text())["lines"]
+        # ---- the plots answer the mouse: hover values, drag to zoom, double-click back, legend toggles
+        _interact_backlash(d, rep)
         # ---- the per-tooth table: every row of report.json, and it sorts
         table = d.find_element("id", "teeth-paper-optimized")
         cells = table.find_elements("css selector", "tbody td[data-key='j_right_um']")
@@ -295,6 +297,47 @@ def test_report_in_a_headless_browser(full_report, tmp_path):
         assert remote == []
     finally:
         d.quit()
+
+
+def _interact_backlash(d, rep):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    svg = d.find_element("css selector", 'svg[data-chart="backlash"]')
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'})", svg)
+    home = svg.get_attribute("data-x-domain")
+    x0, x1 = map(float, home.split(","))
+    left, top, w, h = map(float, svg.get_attribute("data-plot").split(","))
+    rect = svg.rect
+    k = 100  # ψ = 100°, one of the report's angles
+
+    def offset(psi, frac_y=0.5):  # from the svg's centre, CSS pixels
+        vb = 900.0 / rect["width"]
+        return (left + (psi - x0) / (x1 - x0) * w) / vb - rect["width"] / 2, (top + frac_y * h) / vb - rect[
+            "height"
+        ] / 2
+
+    ActionChains(d).move_to_element_with_offset(svg, *map(round, offset(rep["backlash"]["psi_deg"][k]))).perform()
+    tip = d.find_element("css selector", "#chart-backlash .tip")
+    assert tip.is_displayed()
+    line = next(t for t in tip.text.splitlines() if "right flank" in t)
+    psi_s, J_s = re.search(r"ψ = ([-\d.e]+), J = ([-\d.e]+)", line).groups()
+    assert float(psi_s) == pytest.approx(rep["backlash"]["psi_deg"][k], abs=0.6)
+    i = int(np.argmin(np.abs(np.array(rep["backlash"]["psi_deg"]) - float(psi_s))))
+    assert float(J_s) == pytest.approx(rep["backlash"]["J_right_um"][i], rel=2e-3, abs=1e-7)
+    dx0, dy = offset(50.0, 0.3)
+    dx1, _ = offset(150.0, 0.3)
+    ActionChains(d).move_to_element_with_offset(svg, round(dx0), round(dy)).click_and_hold().move_by_offset(
+        round(dx1 - dx0), 0).release().perform()  # fmt: skip
+    z0, z1 = map(float, svg.get_attribute("data-x-domain").split(","))
+    assert z0 == pytest.approx(50.0, abs=1.5) and z1 == pytest.approx(150.0, abs=1.5)
+    ActionChains(d).double_click(svg).perform()
+    assert svg.get_attribute("data-x-domain") == home
+    name = "paper-optimized: left flank"
+    entry = next(g for g in svg.find_elements("css selector", "g.legend g") if g.text.startswith(name))
+    entry.click()
+    assert not svg.find_elements("css selector", f'path[data-series="{name}"]')
+    entry.click()
+    assert len(svg.find_elements("css selector", f'path[data-series="{name}"]')) == 1
 
 
 @pytest.mark.slow

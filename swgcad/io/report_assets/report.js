@@ -227,6 +227,7 @@
         const nx = [ix(Math.min(X, drag[0])), ix(Math.max(X, drag[0]))];
         const ny = Math.abs(Y - drag[1]) > 6 ? [iy(Math.max(Y, drag[1])), iy(Math.min(Y, drag[1]))] : dom.y;
         dom = { x: nx, y: ny };
+        tip.style.display = "none"; cross.setAttribute("visibility", "hidden");
         draw();
       }
       drag = null;
@@ -326,7 +327,7 @@
     table(document.getElementById("summary-table"), "summary", [{ key: "quantity", label: "quantity" }, ...names.map((n) => ({ key: n, label: n }))], sumRows);
     // backlash against ψ, per flank and design, with the solver's resolution band ±ε
     const eps = Math.max(...names.map((n) => (rep[n].settings || {}).clear_tol_um || 0));
-    const band = eps > 0 ? { lo: -eps, hi: eps, label: `solver resolution ±ε = ±${fmt(eps, 3)} µm\n(inside: contact, below −ε:\ninterference)` } : null;
+    const band = eps > 0 ? { lo: -eps, hi: eps, label: `solver resolution ±ε = ±${fmt(eps, 3)} µm (inside: contact; below −ε: interference)` } : null;
     const sB = [], sC = [];
     names.forEach((n, k) => {
       const b = rep[n].backlash, c = COLOURS[k % COLOURS.length];
