@@ -117,22 +117,21 @@ def _angles(w_idx, psi, phi, window, z, kins, polys, patch, tree, reach, vol_tol
     out = []
     for w in w_idx:
         ks = np.nonzero((phi[w] >= window[0]) & (phi[w] <= window[1]))[0]
-        posed = [kin.transform(kin.phi1_of_phi(phi[w, ks])[:, None], poly[None]) for kin, poly in zip(kins, polys)]
-        P = np.stack(posed, axis=1) if ks.size else np.zeros((0, len(z), 1, 2))  # (K, S, M, 2)
+        # the WG's two lobes pose teeth φ and φ ± π alike: each distinct pose is meshed once
+        u_phi, inv = np.unique(np.round(phi[w, ks], 12), return_inverse=True)
+        posed = [kin.transform(kin.phi1_of_phi(u_phi)[:, None], poly[None]) for kin, poly in zip(kins, polys)]
+        P = np.stack(posed, axis=1) if u_phi.size else np.zeros((0, len(z), 1, 2))  # (K, S, M, 2)
         near = _near_mask(P, tree, reach)
-        vol, hit, tested = 0.0, [], int(near.sum())
-        for k, sec in zip(ks[near], P[near]):
-            V, T = tooth_mesh(sec * _SCALE, z * _SCALE)
+        vols = np.zeros(u_phi.size)
+        for u in np.nonzero(near)[0]:
+            V, T = tooth_mesh(P[u] * _SCALE, z * _SCALE)
             body = mf.Manifold(mf.Mesh(np.ascontiguousarray(V, np.float32), np.ascontiguousarray(T, np.uint32)))
             if body.status() != mf.Error.NoError:
-                raise ValueError(
-                    f"tooth {int(k)} at ψ = {math.degrees(psi[w]):.2f}°: not a closed mesh ({body.status()})"
-                )
-            v = (body ^ patch).volume() / _SCALE**3
-            if v > vol_tol:
-                vol += v
-                hit.append(int(k))
-        out.append((vol, hit, tested))
+                raise ValueError(f"a tooth at ψ = {math.degrees(psi[w]):.2f}°: not a closed mesh ({body.status()})")
+            vols[u] = (body ^ patch).volume() / _SCALE**3
+        per_tooth = vols[inv]
+        bad = per_tooth > vol_tol
+        out.append((float(per_tooth[bad].sum()), [int(k) for k in ks[bad]], int(near.sum())))
     return out
 
 
