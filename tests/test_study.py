@@ -3,6 +3,7 @@ two workers, resume after a kill, failures in their rows, the catalogue, and the
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
@@ -184,7 +185,7 @@ designs = [{ "tooth.addendum" = 0.62 }, { "tooth.addendum" = 3.0 }, { "tooth.add
 [strength]
 fillet = "design"
 """
-    res = run_study(_write(tmp_path / "f.toml", text), tmp_path / "o", workers=2)
+    res = run_study(_write(tmp_path / "f.toml", text), tmp_path / "o", workers=2, in_flight=1)  # one at a time
     rows = _rows(res.path)
     assert [r["status"] for r in rows] == ["failed"] * 3 and res.failed == 3
     # a design that cannot exist: its row names the field, the value and what is allowed
@@ -246,31 +247,28 @@ def test_sigterm_consolidates_the_completed_rows_and_closes_the_cluster(tmp_path
 
 
 # --------------------------------------------------------------------------- a real cluster
-@pytest.mark.slow
-def test_a_real_scheduler_and_two_workers_run_a_study_through_the_command_line(tmp_path, capsys):
+@contextlib.contextmanager
+def _dask_cluster(tmp_path: Path, n_workers: int, *, nanny: bool = True):
+    """A real ``dask scheduler`` and ``n_workers`` ``dask worker`` processes on localhost (from
+    the venv, a free port), stopped on exit; yields (address, worker processes)."""
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
     dask = str(VENV_BIN / "dask")
-    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, cwd=tmp_path)]  # fmt: skip
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env, "cwd": tmp_path}
+    procs = [
+        subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], **quiet)
+    ]
     try:
-        for i in range(2):
-            procs.append(subprocess.Popen([dask, "worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
-                                           "--name", f"w{i}", "--local-directory", str(tmp_path / f"w{i}")],
-                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, cwd=tmp_path))  # fmt: skip
+        workers = [subprocess.Popen([dask, "worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                                     "--name", f"w{i}", "--local-directory", str(tmp_path / f"w{i}"),
+                                     *([] if nanny else ["--no-nanny"])], **quiet) for i in range(n_workers)]  # fmt: skip
+        procs += workers
         from distributed import Client
 
         with Client(addr, timeout=30) as c:
-            c.wait_for_workers(2, timeout=60)
-        study = _write(tmp_path / "s.toml", ZONES)
-        code = _run(["study", str(study), "--scheduler", addr, "--timeout-s", "30", "--out", str(tmp_path / "o")])
-        out = capsys.readouterr().out
-        assert code == 0 and f"computed on {addr} (2 workers)" in out, out
-        rows = _rows(tmp_path / "o" / TABLE_NAME)
-        assert len(rows) == 6 and all(r["status"] == "ok" for r in rows)
-        assert all(r["run.worker"].split(":")[1] != str(os.getpid()) for r in rows)  # computed elsewhere
-        _same(rows, _rows(run_study(study, tmp_path / "serial", serial=True).path))
+            c.wait_for_workers(n_workers, timeout=60)
+        yield addr, workers
     finally:
         for p in reversed(procs):
             p.terminate()
@@ -279,6 +277,44 @@ def test_a_real_scheduler_and_two_workers_run_a_study_through_the_command_line(t
                 p.wait(20)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+@pytest.mark.slow
+def test_a_real_scheduler_and_two_workers_run_a_study_through_the_command_line(tmp_path, capsys):
+    with _dask_cluster(tmp_path, 2) as (addr, _):
+        study = _write(tmp_path / "s.toml", ZONES)
+        code = _run(["study", str(study), "--scheduler", addr, "--timeout-s", "30", "--out", str(tmp_path / "o")])
+        out = capsys.readouterr().out
+        assert code == 0 and f"computed on {addr} (2 workers)" in out, out
+        rows = _rows(tmp_path / "o" / TABLE_NAME)
+        assert len(rows) == 6 and all(r["status"] == "ok" for r in rows)
+        assert all(r["run.worker"].split(":")[1] != str(os.getpid()) for r in rows)  # computed elsewhere
+        _same(rows, _rows(run_study(study, tmp_path / "serial", serial=True).path))
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_study_loses_no_design(tmp_path):
+    """SIGKILL one of two workers (no nanny to restart it) while the study runs: Dask runs its
+    tasks again on the other, and every design ends in the table, computed."""
+    with _dask_cluster(tmp_path, 2, nanny=False) as (addr, workers):
+        study = _write(tmp_path / "s.toml", ZONES.replace("num = 3", "num = 8"))  # 16 designs
+        out = tmp_path / "o"
+        proc = subprocess.Popen([str(VENV_BIN / "swgcad"), "study", str(study), "--scheduler", addr, "--out", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+        try:
+            deadline = time.monotonic() + 90
+            while time.monotonic() < deadline and not list((out / ".parts").glob("part-*.parquet")):
+                time.sleep(0.02)
+            workers[0].kill()
+            stdout, err = proc.communicate(timeout=120)
+        finally:
+            proc.kill()
+        assert proc.returncode == 0, err[-500:]
+        rows = _rows(out / TABLE_NAME)
+        assert len(rows) == 16 and all(r["status"] == "ok" for r in rows), [r["error"] for r in rows]
+        assert workers[0].wait(10) == -signal.SIGKILL  # it really died mid-study
+        by = [int(r["run.worker"].split(":")[1]) for r in rows]
+        assert by.count(workers[0].pid) <= 4 and by.count(workers[1].pid) >= 12, by  # the survivor did the rest
 
 
 # --------------------------------------------------------------------------- the catalogue
