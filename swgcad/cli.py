@@ -700,6 +700,8 @@ def cmd_design(args: argparse.Namespace) -> int:
     formats = _formats(args.formats)
     bolts = _bolt_holes(args.bolt_holes) if args.bolt_holes is not None else None
     dxf_curves = args.dxf_curves or "biarc"
+    if args.assembly_clearance_um > 0 and "step" not in formats:
+        raise ParameterError("--assembly-clearance-um", args.assembly_clearance_um, "0 unless --formats has step")
     if args.dxf_polyline:
         if args.dxf_curves not in (None, "polyline"):
             raise ParameterError("--dxf-polyline", f"with --dxf-curves {args.dxf_curves}", "one of the two")
@@ -727,7 +729,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     _status.line(f"exporting {', '.join(formats)} …  {time.perf_counter() - t0:.1f} s")
     chord_mm, _ = _chord_mm(args)
     written = export_all(parts, out, formats, chord_mm=chord_mm, psi_deg=args.wg_angle_deg, parallel=True,
-                         cs_as=dxf_curves)  # fmt: skip
+                         cs_as=dxf_curves, assembly_clearance_um=args.assembly_clearance_um)  # fmt: skip
     as_made: dict[str, object] = {}
     if cuts:  # the parts as cut by wire, beside the nominal ones
         from .cad.export import write_part_stl, write_step
@@ -1223,6 +1225,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="how outlines.dxf draws the CS flanks and the cam: biarc (default: G1 arcs and lines within "
                          "0.5 µm, what wire-EDM CAM reads), spline (cubic SPLINE within 0.5 µm) or polyline")  # fmt: skip
     sd.add_argument("--dxf-polyline", action="store_true", help="the old spelling of --dxf-curves polyline")
+    sd.add_argument("--assembly-clearance-um", type=_float_flag(0.0, 1000.0), default=0.0, metavar="UM",
+                    help="also write assembly_clearance.step, the CS opened by UM µm (the flank allowance as an exact "
+                         "offset) so that CAD interference checks list no zero-backlash slivers; 0 to 1000 (default "
+                         "0: not written)")  # fmt: skip
     _fillet_args(sd)
     _process_args(sd)
     sd.set_defaults(func=cmd_design)

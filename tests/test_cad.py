@@ -440,3 +440,85 @@ def test_cli_dxf_curves_flag(tmp_path, capsys):
     assert main(["design", "--preset", "paper-initial", "--formats", "dxf", "--dxf-polyline", "--dxf-curves",
                  "spline", "--out", str(tmp_path)]) == 2  # fmt: skip
     assert capsys.readouterr().err.count("\n") == 1
+    assert main(["design", "--preset", "paper-initial", "--formats", "dxf", "--assembly-clearance-um", "1",
+                 "--out", str(tmp_path)]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--assembly-clearance-um" in err
+    assert not list(tmp_path.iterdir())
+
+
+def _end_face(shape):
+    """The planar end face of a prism at z = 0 (an OCP face)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepBndLib import BRepBndLib
+    from OCP.GeomAbs import GeomAbs_Plane
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    ex = TopExp_Explorer(shape, TopAbs_FACE)
+    while ex.More():
+        f = TopoDS.Face_s(ex.Current())
+        box = Bnd_Box()
+        BRepBndLib.Add_s(f, box)
+        if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane and box.CornerMax().Z() < 1e-6:
+            return f
+        ex.Next()
+    raise AssertionError("no end face at z = 0")
+
+
+def _kernel_overlap(a, b) -> tuple[float, int]:
+    """Area (mm²) and number of faces of the kernel's boolean common of two planar faces: what a
+    CAD interference check reports, per slice."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+
+    op = BRepAlgoAPI_Common(a, b)
+    op.Build()
+    assert op.IsDone()
+    g = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(op.Shape(), g)
+    ex, n = TopExp_Explorer(op.Shape(), TopAbs_FACE), 0
+    while ex.More():
+        n += 1
+        ex.Next()
+    return g.Mass(), n
+
+
+@pytest.mark.slow
+def test_assembly_clearance_leaves_no_slivers(tmp_path):
+    """The zero-backlash assembly's CS and deformed FS overlap in slivers by the kernel's own
+    boolean (what CAD interference tools list); the assembly with a 1 µm clearance has none, its
+    STEP re-reads with the opened CS, and the opened CS's end face is the nominal one less the
+    flank band (area change ≈ clearance × the tooth-space outline length)."""
+    import cadquery as cq
+
+    import swgcad
+    from swgcad.errors import ParameterError
+    from swgcad.io.design_files import export_all
+
+    d = swgcad.Design(name="small", gear=swgcad.Gear(module_mm=0.5, z_flex=60, z_circ=62, face_width_mm=4.0))
+    p = swgcad.build(d)
+    fs = _end_face(p.deformed_shape(0.0))
+    area, pieces = _kernel_overlap(_end_face(p.shapes["circular_spline"]), fs)
+    assert pieces > 0 and area > 0  # the slivers of the exact conjugate
+    opened = p.cs_with_clearance(1.0)
+    assert p.cs_with_clearance(1.0) is opened and p.cs_with_clearance(0.0) is p.shapes["circular_spline"]
+    assert _kernel_overlap(_end_face(opened), fs) == (0.0, 0)
+    export_all(p, tmp_path, ("step",), assembly_clearance_um=1.0)
+    back = cq.importers.importStep(str(tmp_path / "assembly_clearance.step")).solids().vals()
+    assert len(back) == 3 and all(s.isValid() for s in back)
+    from swgcad.cad.occ import face_area
+
+    loss = face_area(_end_face(p.shapes["circular_spline"])) - face_area(_end_face(opened))
+    ring = p.cs_ring.polygon(1e-4)
+    perimeter = float(np.hypot(*np.diff(np.vstack([ring, ring[:1]]), axis=0).T).sum())
+    assert loss == pytest.approx(perimeter * 1e-3, rel=0.01)  # the toothed bore offset by 1 µm
+    with pytest.raises(ParameterError, match="assembly_clearance_um"):
+        export_all(p, tmp_path, ("stl",), assembly_clearance_um=1.0)
+    with pytest.raises(ParameterError, match="clearance_um"):
+        p.cs_with_clearance(-1.0)

@@ -49,16 +49,19 @@ def write_step(shape, path: str | Path, name: str | None = None,
     return write_atomic(path, lambda tmp: occ.write_step_shape(_shape(shape), tmp, name, rgb))
 
 
-def write_assembly_step(parts: Parts, path: str | Path, psi_deg: float = 0.0) -> Path:
+def write_assembly_step(parts: Parts, path: str | Path, psi_deg: float = 0.0, clearance_um: float = 0.0) -> Path:
     """The assembly at WG angle ψ (deg) to STEP: the CS and WG shapes of ``parts`` themselves, the
-    flexspline deformed at ψ (built once per ψ), named and coloured."""
+    flexspline deformed at ψ (built once per ψ), named and coloured.  ``clearance_um`` > 0: the
+    CS with its tooth space opened by that much (:meth:`Parts.cs_with_clearance`), for CAD
+    interference checks that would list the zero-backlash contacts as slivers."""
     if not isinstance(parts, Parts) and hasattr(parts, "export"):  # a cadquery Assembly (the old call)
         assembly = parts
         return write_atomic(path, lambda tmp: assembly.export(str(tmp), exportType="STEP"))
     if not isinstance(parts, Parts):
         raise ParameterError("parts", parts, "the Parts of swgcad.build (or a cadquery Assembly)")
     psi_deg = real_number(psi_deg, "psi_deg", -360.0, 360.0)
-    leaves = [("circular_spline", parts.shapes["circular_spline"], PART_COLOURS["circular_spline"]),
+    cs = parts.cs_with_clearance(clearance_um)
+    leaves = [("circular_spline", cs, PART_COLOURS["circular_spline"]),
               ("flexspline", parts.deformed_shape(psi_deg), PART_COLOURS["flexspline"]),
               ("wave_generator", parts.wg_shape_at(psi_deg), PART_COLOURS["wave_generator"])]  # fmt: skip
     return write_atomic(path, lambda tmp: occ.write_step_assembly(parts.design.name, leaves, tmp))

@@ -133,6 +133,7 @@ class Parts:
     cs_fit_max_dev_mm: float
     report: dict[str, Any] = field(default_factory=dict)
     _deformed: dict[float, Any] = field(default_factory=dict, repr=False)
+    _opened: dict[float, Any] = field(default_factory=dict, repr=False)
 
     # ---- cadquery / build123d views (scripts, CQ-editor)
     def _cq(self, name: str):
@@ -205,6 +206,34 @@ class Parts:
         import cadquery as cq
 
         return cq.Solid(self.deformed_shape(psi_deg))
+
+    def cs_with_clearance(self, clearance_um: float):
+        """The circular spline with its tooth space opened by ``clearance_um`` (µm, in [0, 1000]):
+        every CS boundary moved that far into the material, the flank allowance of the analysis
+        (``analysis.flank_allowance_um``) as an exact offset of the CS arc spline, then the
+        design's fillets.  An OCP shape, built and checked once per value; 0 is the CS itself.
+
+        For CAD use: with the exact conjugate CS the assembled teeth touch (zero backlash), so a
+        CAD interference check lists slivers; a clearance of a micron or two leaves none.  The
+        CS to make is still ``shapes["circular_spline"]`` unless you mean to cut the allowance.
+        """
+        a = real_number(clearance_um, "clearance_um", 0.0, 1000.0)
+        if a == 0.0:
+            return self.shapes["circular_spline"]
+        if a not in self._opened:
+            from ..meshing.cs import curve_from_solve, filleted
+
+            exact = filleted(curve_from_solve(self.conjugate), self.design, a * 1e-3).pitch
+            ring, _, _ = filleted_pitch(self.conjugate, list(exact or ()))
+            holes = [ring.wire()]
+            if self.report.get("cs_bolt_holes"):
+                n_b, d_b, pcd = self.report["cs_bolt_holes"]
+                holes += [_circle_wire(d_b / 2, tuple(polar_point(pcd / 2, 2 * math.pi * (i + 0.5) / n_b)))
+                          for i in range(n_b)]  # fmt: skip
+            od = self.report["cs_outer_diameter_mm"]
+            self._opened[a] = _solid(_circle_wire(od / 2, clockwise=False), holes, self.design.gear.face_width_mm,
+                                     f"circular spline with a {a:g} µm clearance")  # fmt: skip
+        return self._opened[a]
 
     def wg_shape_at(self, psi_deg: float = 0.0):
         """The wave-generator cam turned to WG angle ψ (deg), an OCP shape (shares the geometry)."""

@@ -158,11 +158,13 @@ def _write_part_steps(parts, out: Path) -> dict[str, Any]:
     return {"files": files, "timings_s": {"step_parts": time.perf_counter() - t0}}
 
 
-def _write_assembly_step(parts, out: Path, psi_deg: float) -> dict[str, Any]:
+def _write_assembly_step(parts, out: Path, psi_deg: float, clearance_um: float = 0.0) -> dict[str, Any]:
     from ..cad.export import write_assembly_step
 
     t0 = time.perf_counter()
     files = [str(write_assembly_step(parts, out / "assembly.step", psi_deg))]
+    if clearance_um > 0:
+        files.append(str(write_assembly_step(parts, out / "assembly_clearance.step", psi_deg, clearance_um)))
     return {"files": files, "timings_s": {"step_assembly": time.perf_counter() - t0}}
 
 
@@ -176,7 +178,8 @@ def _write_dxf_file(parts, out: Path, cs_as: str) -> dict[str, Any]:
 
 
 def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
-               psi_deg: float = 0.0, cs_as: str = "biarc", parallel: bool = False) -> dict[str, Any]:  # fmt: skip
+               psi_deg: float = 0.0, cs_as: str = "biarc", parallel: bool = False,
+               assembly_clearance_um: float = 0.0) -> dict[str, Any]:  # fmt: skip
     """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV.
 
     ``formats`` ⊆ :data:`FORMATS`, not empty; ``chord_mm`` (the STL chord) in
@@ -184,6 +187,8 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
     [−360, 360]; ``cs_as`` how the DXF draws the CS flanks and the cam, one of
     :data:`~swgcad.cad.export.DXF_CURVES` (``biarc`` by default).  All are checked before anything
     is written.  With ``parallel`` the DXF is written by a third child (its biarc fit loads scipy).
+    ``assembly_clearance_um`` > 0 (µm, up to 1000) also writes ``assembly_clearance.step``: the
+    assembly with the CS opened by that much, for CAD interference checks.
     """
     from ..cad.export import CHORD_MM_RANGE, DXF_CURVES, write_part_stl
     from ..cad.parts import PART_NAMES, Parts
@@ -194,6 +199,9 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
         raise ParameterError("formats", formats, "a non-empty tuple of " + ", ".join(FORMATS))
     chord_mm = real_number(chord_mm, "chord_mm", *CHORD_MM_RANGE)
     psi_deg = real_number(psi_deg, "psi_deg", -360.0, 360.0)
+    assembly_clearance_um = real_number(assembly_clearance_um, "assembly_clearance_um", 0.0, 1000.0)
+    if assembly_clearance_um > 0 and "step" not in formats:
+        raise ParameterError("assembly_clearance_um", assembly_clearance_um, "0 unless the formats include step")
     if cs_as not in DXF_CURVES:
         raise ParameterError("cs_as", cs_as, "one of " + ", ".join(DXF_CURVES))
     if not isinstance(parts, Parts):
@@ -208,8 +216,8 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
         if "step" in formats:  # two children: the part files, and the deformed flexspline + the assembly
             steps.append(Forked(_write_part_steps, parts, out, parallel=parallel,
                                 targets=[out / f"{n}.step" for n in PART_NAMES]))  # fmt: skip
-            steps.append(Forked(_write_assembly_step, parts, out, psi_deg, parallel=parallel,
-                                targets=[out / "assembly.step"]))  # fmt: skip
+            steps.append(Forked(_write_assembly_step, parts, out, psi_deg, assembly_clearance_um, parallel=parallel,
+                                targets=[out / "assembly.step", out / "assembly_clearance.step"]))  # fmt: skip
         if "dxf" in formats:
             steps.append(Forked(_write_dxf_file, parts, out, cs_as, parallel=parallel,
                                 targets=[out / "outlines.dxf"]))  # fmt: skip
