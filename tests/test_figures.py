@@ -23,6 +23,8 @@ from swgcad.analysis.summary import analyze
 from swgcad.geometry.frames import rotate_cw
 from swgcad.geometry.profile import flex_tooth
 from swgcad.io import plots
+from swgcad.meshing.conjugate import solve
+from swgcad.meshing.kinematics import MAPPINGS
 
 
 @pytest.fixture(scope="module")
@@ -102,6 +104,9 @@ def test_no_legend_covers_a_data_line(analysis):
         "trajectory": plots.plot_trajectory(analysis, st),
         "fs_tooth": plots.plot_profile(tooth, analysis.design, st),
         "conjugate_zones": plots.plot_conjugate_zones({"distributed": analysis.conjugate}, tooth, st),
+        "conjugate_zones, four mappings": plots.plot_conjugate_zones(
+            {m: solve(analysis.design, mapping=m) for m in MAPPINGS}, tooth, st
+        ),
     }
     bad = {name: h for name, fig in figs.items() if (h := _legend_hits(fig))}
     assert not bad, f"legends on the data (legend, points under it): {bad}"
