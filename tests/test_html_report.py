@@ -242,6 +242,17 @@ def test_report_in_a_headless_browser(full_report, tmp_path):
             x, y, ex, ey, n = _series(d, chart, name)
             assert n == len(xs) == len(x), (chart, name)
             assert np.abs(x - np.array(xs)).max() <= ex and np.abs(y - np.array(ys)).max() <= ey, (chart, name)
+        # the per-tooth plot: one square per tooth, centred on (φ, j) of per_tooth
+        svg = d.find_element("css selector", 'svg[data-chart="teeth"]')
+        x0, x1 = map(float, svg.get_attribute("data-x-domain").split(","))
+        y0, y1 = map(float, svg.get_attribute("data-y-domain").split(","))
+        left, top, w, h = map(float, svg.get_attribute("data-plot").split(","))
+        p = svg.find_element("css selector", 'path[data-series="paper-optimized: right flank"]').get_attribute("d")
+        corners = np.array(re.findall(r"M(-?[\d.]+),(-?[\d.]+)", p), dtype=float) + 2.6  # the square's centre
+        got = np.c_[x0 + (corners[:, 0] - left) / w * (x1 - x0), y0 + (top + h - corners[:, 1]) / h * (y1 - y0)]
+        want = np.array([[r["phi_deg"], r["j_right_um"]] for r in rep["per_tooth"]])
+        assert got.shape == want.shape
+        assert np.abs(got - want).max(axis=0) == pytest.approx([0, 0], abs=max((x1 - x0) / w, (y1 - y0) / h) * 0.02)
         conj = rep["conjugate"]
         for br, roman in ((1, "I"), (2, "II")):
             for on in (True, False):

@@ -357,8 +357,17 @@
       });
       chart(box, { id: `conjugate-${n}`, title: `${n}: conjugate angle along the flank (mapping ${c.mapping})`, xlabel: "s (mm, from the tip A)", ylabel: "conjugate angle φ1* (deg)", xname: "s", yname: "φ1*", series: ser });
     });
-    // per-tooth table at ψ = 0
+    // per-tooth clearance at ψ = 0: a plot against the tooth position, then the table
     const tt = document.getElementById("tables-teeth");
+    const sT = [];
+    names.forEach((n, k) => {
+      const pt = rep[n].per_tooth || [], c = COLOURS[k % COLOURS.length];
+      const labels = pt.map((r) => `tooth ${r.tooth}`);
+      sT.push({ name: `${n}: right flank`, x: pt.map((r) => r.phi_deg), y: pt.map((r) => r.j_right_um), mode: "points", r: 2.6, color: c, labels });
+      sT.push({ name: `${n}: left flank`, x: pt.map((r) => r.phi_deg), y: pt.map((r) => r.j_left_um), mode: "points", r: 2.6, color: c, hollow: true, labels });
+    });
+    chart(h("div", { class: "chart", id: "chart-teeth" }, tt), { id: "teeth", title: "clearance of each tooth at ψ = 0 (shown up to 25 µm)", xlabel: "tooth position φ (deg from the WG major axis)", ylabel: "flank clearance (µm)", xname: "φ", yname: "j", series: sT, band,
+      ydomain: [Math.min(-2 * eps, ...sT.map((s) => Math.min(...s.y.filter(finite)))) - 0.5, 25] });
     names.forEach((n) => {
       const rows = (rep[n].per_tooth || []).map((r) => Object.assign({}, r));
       h("h3", {}, tt, `${n}: ${rows.length} teeth reaching above the CS tip circle (tooth 0 on the major axis)`);
