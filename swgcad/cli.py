@@ -725,7 +725,15 @@ def cmd_design(args: argparse.Namespace) -> int:
     made, _cs_made, notes, cuts = _as_made(args, design, out)
     for line in notes:
         print(line)
-    parts = build_parts(design, variant=args.variant, bolt_holes=bolts, progress=progress, parallel=True)
+    cup = None
+    if args.cup is not None:
+        from .geometry.cup import cup_geometry, parse_cup
+
+        if args.variant != "cup":
+            raise ParameterError("--cup", args.cup, "cup proportions with --variant cup")
+        cup = parse_cup(args.cup)
+        cup_geometry(design, cup)  # proportions that make no cup: one line before the kernel starts
+    parts = build_parts(design, variant=args.variant, bolt_holes=bolts, cup=cup, progress=progress, parallel=True)
     _status.line(f"exporting {', '.join(formats)} …  {time.perf_counter() - t0:.1f} s")
     chord_mm, _ = _chord_mm(args)
     written = export_all(parts, out, formats, chord_mm=chord_mm, psi_deg=args.wg_angle_deg, parallel=True,
@@ -841,12 +849,12 @@ def cmd_cup(args: argparse.Namespace) -> int:
     con = coning(design, cg, model=args.coning)
     kw = {"n_sections": args.sections, "design_at": args.design_at}
     _status.line(f"cup: {args.sections} sections, {args.coning} coning …")
-    before = sections(design, model=con, n_psi=args.n_psi, **kw)
+    before = sections(design, model=con, n_psi=args.n_psi, parallel=True, **kw)
     after = None
     if args.compensate != "none":
         _status.line(f"cup: sizing the longitudinal modification ({args.compensate}) …")
         mod = compensate(design, model=con, shape=args.compensate, addendum=not args.keep_addendum, **kw)
-        after = sections(design, model=con, modification=mod, n_psi=args.n_psi, **kw)
+        after = sections(design, model=con, modification=mod, n_psi=args.n_psi, parallel=True, **kw)
     check3d = None
     if args.check_3d:
         from .check.cup3d import check_cup_3d
@@ -1208,6 +1216,8 @@ def build_parser() -> argparse.ArgumentParser:
     sd = sub.add_parser("design", help="solids of FS, CS, WG and the assembly: STEP, STL, DXF, SVG")
     _design_args(sd)
     sd.add_argument("--variant", choices=["ring", "cup"], default="ring", help="flexspline: ring (default) or cup")
+    sd.add_argument("--cup", default=None, metavar="K=V,...",
+                    help="cup proportions with --variant cup (see swgcad cup --help), e.g. length_factor=1.0")  # fmt: skip
     sd.add_argument(
         "--bolt-holes",
         default=None,
