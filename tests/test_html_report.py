@@ -38,6 +38,7 @@ def report_dir(tmp_path_factory):
 
 
 # --------------------------------------------------------------------------- files
+@pytest.mark.slow  # the analysis it reads takes ~10 s
 def test_glb_holds_the_parts_and_frames_that_pair_and_close(report_dir):
     import trimesh
 
@@ -91,6 +92,7 @@ def test_viewer_frames_are_the_deformed_flexspline_tooth_0_first(psi_deg):
     assert abs(np.angle(np.exp(1j * (math.atan2(mid[0], mid[1]) - tooth0)))) < math.pi / d.gear.z_flex
 
 
+@pytest.mark.slow  # the analysis it reads takes ~10 s
 def test_the_page_loads_nothing_from_outside(report_dir):
     html = (report_dir / "report.html").read_text(encoding="utf-8")
     assert not re.search(r"<(script|link|img|iframe)[^>]+(src|href)=", html, re.I)
