@@ -109,6 +109,12 @@ def test_cup_text_parses_like_the_dict():
 # --- sections ---------------------------------------------------------------------------------------
 
 
+def test_sections_in_a_forked_child_equal_the_serial_ones():
+    a = sections(PAPER, n_sections=4, n_psi=24)
+    b = sections(PAPER, n_sections=4, n_psi=24, parallel=True)
+    assert np.array_equal(a.J, b.J) and np.array_equal(a.j_min, b.j_min)
+
+
 def test_a_ring_gives_identical_sections():
     s = sections(PAPER, model="none", n_sections=5, n_psi=36)
     for row in s.J[1:]:

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._fork import Forked
 from ..errors import ParameterError
 from ..geometry._frozen import freeze
 from ..geometry.cup import Coning, coning
@@ -217,12 +218,22 @@ def _cs_at(design: Design, con: Coning, design_at: float | None) -> tuple[CsCurv
     return cs_curve(section_designs(design, con, np.array([z]))[0]), z
 
 
+def _rows(designs: list[Design], cs: CsCurve, n_psi: int, n_grid: int) -> list[tuple[Any, float, float]]:
+    """(J(ψ), j_min, h_e) of each section's plane drive against the one CS."""
+    out = []
+    for d in designs:
+        b = backlash(d, cs=cs, n_psi=n_psi, n_grid=n_grid, detail=False)
+        out.append((b.J, b.j_min, d.r_m + d.u0 + d.y_p + d.h_a - cs.r_tip))  # h_e against the one CS (SPEC.md §6)
+    return out
+
+
 def sections(design: Design, cup: Any = None, *, model: str | Coning = "linear", n_sections: int = 11,
              modification: Modification | None = None, cs: CsCurve | None = None, design_at: float | None = None,
-             n_psi: int = 360, n_grid: int = 181) -> SectionAnalysis:  # fmt: skip
+             n_psi: int = 360, n_grid: int = 181, parallel: bool = False) -> SectionAnalysis:  # fmt: skip
     """Backlash at ``n_sections`` sections of the cup's face (module docstring).  ``cup``: the
     proportions (:data:`swgcad.geometry.cup.CUP_DEFAULTS`); ``model``: the coning model or a
-    :class:`Coning`; ``cs``: the one CS (default designed at ``design_at``)."""
+    :class:`Coning`; ``cs``: the one CS (default designed at ``design_at``); ``parallel``: half of
+    the sections in a forked child (see :func:`swgcad._fork.can_fork`)."""
     con = _coning_of(design, cup, model)
     mod = modification or Modification()
     if not isinstance(mod, Modification):
@@ -233,14 +244,18 @@ def sections(design: Design, cup: Any = None, *, model: str | Coning = "linear",
     z = section_positions(con, n_sections)
     designs = section_designs(design, con, z, mod)
     tol = tolerances(design)
-    J, jmin, he = [], [], []
-    psi = np.zeros(0)
-    for d in designs:
-        b = backlash(d, cs=cs, n_psi=n_psi, n_grid=n_grid, detail=False)
-        psi = b.psi
-        J.append(b.J)
-        jmin.append(b.j_min)
-        he.append(d.r_m + d.u0 + d.y_p + d.h_a - cs.r_tip)  # h_e against the one CS (SPEC.md §6)
+    n_psi = check_count("n_psi", n_psi, 1, 100_000)
+    n_grid = check_count("n_grid", n_grid, 21, 100_001)
+    if not isinstance(parallel, bool):
+        raise ParameterError("parallel", parallel, "True or False")
+    half = len(designs) // 2 if parallel and len(designs) > 1 else 0
+    child = Forked(_rows, designs[:half], cs, n_psi, n_grid, parallel=True) if half else None
+    mine = _rows(designs[half:], cs, n_psi, n_grid)
+    rows = (child.result() if child else []) + mine
+    psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
+    J = [r[0] for r in rows]
+    jmin = [r[1] for r in rows]
+    he = [r[2] for r in rows]
     Ja = np.array(J)
     jm = np.array(jmin)
     zeta = (z - con.cup.z_wg) / con.cup.face_width
