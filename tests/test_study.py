@@ -97,6 +97,18 @@ def test_grid_crosses_the_fields_and_every_design_has_a_stable_key(tmp_path):
     assert not set(j.key for j in st3.jobs()) & set(keys)
 
 
+def test_the_base_may_be_a_design_file_beside_the_study(tmp_path):
+    from swgcad.params import preset, save_design
+
+    save_design(preset("paper-initial").with_(**{"gear.module_mm": 0.5}), tmp_path / "mine.toml")
+    st = load_study(_write(tmp_path / "s.toml", ZONES.replace('base = "paper-optimized"', 'base = "mine.toml"')))
+    assert st.base.gear.module_mm == 0.5 and st.base.tooth.addendum == 0.65
+    other = load_study(_write(tmp_path / "o.toml", ZONES))  # the same fields on another base: other designs
+    assert not {j.key for j in st.jobs()} & {j.key for j in other.jobs()}
+    with pytest.raises(ParameterError, match="base"):
+        load_study(_write(tmp_path / "t.toml", ZONES.replace('base = "paper-optimized"', 'base = "missing.toml"')))
+
+
 def test_latin_hypercube_is_seeded_and_stratified():
     def lhs(seed):
         return study_from_dict({"compute": ["zones"], "vary": {"method": "lhs", "n": 8, "seed": seed, "fields": {
@@ -379,6 +391,8 @@ BAD = [
     ('compute = ["check"]\n[check]\nn_psi = 3\n[vary.fields]\n"tooth.addendum" = [0.6]\n', "check.n_psi"),
     ('compute = ["zones"]\nbase = "paper-final"\n[vary.fields]\n"tooth.addendum" = [0.6]\n', "base"),
     ('compute = ["zones"\n', "valid TOML"),
+    ('compute = ["zones"]\n[vary.fields]\n"tooth.addendum" = [0.6, 0.6]\n', "each design once"),
+    ('compute = ["zones"]\n[vary]\nmethod = "list"\ndesigns = [{ "tooth.addendum" = 0.619 }, {}]\n', "each design once"),
 ]  # fmt: skip
 
 

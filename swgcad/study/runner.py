@@ -85,7 +85,7 @@ def connect(scheduler: str | None, *, workers: int | None = None, timeout_s: flo
         raise ParameterError("--scheduler", scheduler, "a Dask scheduler address tcp://host:port")
     try:
         client = Client(scheduler, timeout=timeout_s, set_as_default=False)
-    except (OSError, TimeoutError) as err:
+    except (OSError, TimeoutError, ValueError) as err:
         raise ParameterError("--scheduler", scheduler, f"a Dask scheduler that answers within {timeout_s:g} s "
                              f"(none did: {type(err).__name__}); start one with `dask scheduler`") from None  # fmt: skip
     n = len(client.scheduler_info(n_workers=-1).get("workers", {}))

@@ -366,7 +366,14 @@ def study_from_dict(data: Mapping[str, Any], *, root: str | Path = ".") -> Study
     if len(points) > MAX_DESIGNS:
         raise ParameterError("vary", len(points), f"at most {MAX_DESIGNS} designs in one study")
     src = {k: v for k, v in data.items()}
-    return Study(str(name), base, method, ordered, tasks, tuple(points), tuple(labels), workers, src)
+    study = Study(str(name), base, method, ordered, tasks, tuple(points), tuple(labels), workers, src)
+    seen: dict[str, int] = {}
+    for job in study.jobs():  # one row per design: the same design twice would be one key twice
+        if job.key in seen:
+            raise ParameterError("vary", dict(job.changes), f"each design once (designs {seen[job.key]} and "
+                                 f"{job.index} of the study are the same design)")  # fmt: skip
+        seen[job.key] = job.index
+    return study
 
 
 def _base(value: Any, root: Path) -> Design:
@@ -450,7 +457,9 @@ def _grid_values(name: str, spec: Any) -> list[Any]:
         if num == 0:
             raise ParameterError(where + ".num", 0, "at least 1 point (an empty range has no designs)")
         if num > 1 and start == stop:
-            raise ParameterError(where, dict(spec), "start != stop for more than one point (an empty range)")
+            raise ParameterError(
+                where, dict(spec), "start != stop for more than one point (else every point is one design)"
+            )
         vals = [start + (stop - start) * i / (num - 1) for i in range(num)] if num > 1 else [start]
         if num > 1:
             vals[-1] = stop
