@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytestmark = pytest.mark.cad
@@ -145,3 +146,78 @@ def test_cq_cli_getparams_shows_every_initial_value():
     missing = [k for k, p in params.items() if "initial" not in p]
     assert not missing, missing
     assert all(params[k]["initial"] == v for k, v in literals.items())
+
+
+_CQ_EDITOR_DRIVER = r"""
+import json, os, sys, time, traceback
+from PyQt5.QtWidgets import QApplication
+app = QApplication(sys.argv[:1])
+from cq_editor.main_window import MainWindow
+out = {"tree": [], "error": None}
+
+def settle(n):
+    for _ in range(n):
+        app.processEvents()
+        time.sleep(0.05)
+
+try:
+    win = MainWindow(filename=sys.argv[1])
+    win.resize(1400, 900)
+    win.show()
+    settle(20)
+    win.components["debugger"].render()  # what the Render button (F5) does
+    settle(40)
+    root = win.components["object_tree"].CQ
+    out["tree"] = [root.child(i).text(0) for i in range(root.childCount())]
+    out["exception"] = win.components["traceback_viewer"].current_exception.text()
+    viewer = win.components["viewer"]
+    viewer.fit()
+    settle(40)
+    app.primaryScreen().grabWindow(win.winId()).save(sys.argv[2])  # the whole window, as a user sees it
+except Exception:
+    out["error"] = traceback.format_exc()
+json.dump(out, open(sys.argv[3], "w"))
+os._exit(0)  # skip Qt's teardown
+"""
+
+
+def _has_cq_editor() -> bool:
+    import importlib.util
+    import shutil
+
+    return importlib.util.find_spec("cq_editor") is not None and shutil.which("xvfb-run") is not None
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not _has_cq_editor(), reason="needs CQ-editor (pip cq-editor==0.7.0) and xvfb-run (apt xvfb)")
+@pytest.mark.parametrize("as_assembly", [1, 0])
+def test_cq_template_in_cq_editor_under_xvfb(tmp_path, as_assembly):
+    """CQ-editor 0.7.0 itself, headless under Xvfb: it opens the template, renders it, lists the
+    objects in its object tree with their names, and its 3-D view shows the parts' colours."""
+    import json
+
+    from PIL import Image
+
+    text = (TEMPLATES / "strain_wave_gear_cq.py").read_text()
+    for k, v in {**SMALL, "as_assembly": as_assembly}.items():  # the parameters are the literals
+        text = text.replace(f"\n{k} = ", f"\n{k} = {v!r}  # was ", 1)
+    script = tmp_path / "gear.py"
+    script.write_text(text)
+    driver = tmp_path / "driver.py"
+    driver.write_text(_CQ_EDITOR_DRIVER)
+    shot, res = tmp_path / "cq_editor.png", tmp_path / "cq_editor.json"
+    env = {k: v for k, v in __import__("os").environ.items() if k != "DISPLAY"}
+    env.update(QT_QPA_PLATFORM="xcb", XDG_RUNTIME_DIR=str(tmp_path), PYDEVD_DISABLE_FILE_VALIDATION="1")
+    r = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", sys.executable, str(driver), str(script),
+                        str(shot), str(res)], capture_output=True, text=True, timeout=600, env=env, cwd=tmp_path)  # fmt: skip
+    assert res.exists(), r.stdout[-2000:] + r.stderr[-2000:]
+    out = json.loads(res.read_text())
+    assert out["error"] is None and not out["exception"], out
+    assert out["tree"] == (["template"] if as_assembly else ["circular_spline", "flexspline", "wave_generator"])
+    from matplotlib.colors import rgb_to_hsv
+
+    hsv = rgb_to_hsv(np.asarray(Image.open(shot).convert("RGB")) / 255.0)
+    hue, sat = hsv[..., 0] * 360.0, hsv[..., 1]
+    orange = (hue > 20) & (hue < 45) & (sat > 0.3)  # the cam, shaded
+    blue = (hue > 195) & (hue < 230) & (sat > 0.25)  # the flexspline, shaded
+    assert orange.mean() > 0.01 and blue.mean() > 0.003, (orange.mean(), blue.mean())  # of the whole window
