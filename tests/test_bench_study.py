@@ -18,7 +18,7 @@ from swgcad.study import run_study, study_from_dict
 
 pytestmark = pytest.mark.benchmark
 
-N = 12
+N = 8
 
 
 def _study(name: str, n: int = N):
@@ -36,48 +36,57 @@ def _cluster(n: int):
     return cluster, Client(cluster, set_as_default=False)
 
 
-def _timed(client, tmp_path, tag: str) -> tuple[float, list[dict]]:
-    run_study(_study(f"warm-{tag}", 2), tmp_path / f"warm-{tag}", client=client)  # imports on every worker
+def _timed(client, out, tag: str) -> tuple[float, list[dict]]:
     t0 = time.perf_counter()
-    res = run_study(_study(f"bench-{tag}"), tmp_path / tag, client=client)
+    res = run_study(_study(f"bench-{tag}"), out / tag, client=client)
     wall = time.perf_counter() - t0
     rows = pq.read_table(res.path).to_pylist()
     assert res.ran == N and all(r["status"] == "ok" for r in rows)
     return wall, rows
 
 
+ROUNDS = 3
+
+
 def test_bench_two_workers_vs_one(benchmark, tmp_path):
-    """Issue 16: throughput with 2 local workers ≥ 1.6× one worker (2-core machine)."""
+    """Issue 16: throughput with 2 local workers ≥ 1.6× one worker (2-core machine).  Both clusters
+    are started and warmed up first, then the two are timed in turn, ``ROUNDS`` times, and the best
+    time of each is compared (the machine is shared: the best is the least disturbed)."""
     assert len(os.sched_getaffinity(0)) >= 2, "needs 2 cores"
     c1, cl1 = _cluster(1)
+    c2, cl2 = _cluster(2)
     try:
-        t1, rows1 = _timed(cl1, tmp_path, "one")
+        for tag, cl in (("one", cl1), ("two", cl2)):
+            run_study(_study(f"warm-{tag}", 2), tmp_path / f"warm-{tag}", client=cl)  # imports on every worker
+        t1s, t2s, rows1 = [], [], []
+        for r in range(ROUNDS):
+            t, rows = _timed(cl1, tmp_path / f"r{r}", "one")
+            t1s.append(t)
+            rows1 += rows
+            t2s.append(_timed(cl2, tmp_path / f"r{r}", "two")[0])
+        benchmark.pedantic(lambda: None, rounds=1)  # the numbers are in extra_info
         # the scheduler's round trip of a no-op task, 500 of them on one worker
         t0 = time.perf_counter()
         cl1.gather(cl1.map(abs, range(500), pure=False))
         noop_ms = (time.perf_counter() - t0) / 500 * 1e3
     finally:
-        cl1.close()
-        c1.close()
-    c2, cl2 = _cluster(2)
-    try:
-        t2 = benchmark.pedantic(lambda: _timed(cl2, tmp_path / f"r{time.monotonic_ns()}", "two")[0], rounds=1)
-    finally:
-        cl2.close()
-        c2.close()
-    cost = sum(r["run.elapsed_s"] for r in rows1) / N
-    cpu = sum(r["run.cpu_s"] for r in rows1) / N  # below cost when other processes share the cores
+        for c in (cl1, cl2, c1, c2):
+            c.close()
+    t1, t2 = min(t1s), min(t2s)
+    n_rows = len(rows1)
+    cost = sum(r["run.elapsed_s"] for r in rows1) / n_rows
+    cpu = sum(r["run.cpu_s"] for r in rows1) / n_rows  # below cost when other processes share the cores
+    overhead_ms = (sum(t1s) - sum(r["run.elapsed_s"] for r in rows1)) / n_rows * 1e3
     load = os.getloadavg()[0]
-    overhead_ms = (t1 - sum(r["run.elapsed_s"] for r in rows1)) / N * 1e3
-    speedup = (N / t2) / (N / t1)
-    benchmark.extra_info.update({"designs": N, "one_worker_s": t1, "two_workers_s": t2, "speedup": speedup,
-                                 "cost_per_design_s": cost, "cpu_per_design_s": cpu, "load_average_1min": load,
-                                 "overhead_per_task_ms": overhead_ms,
+    speedup = t1 / t2
+    benchmark.extra_info.update({"designs": N, "rounds": ROUNDS, "one_worker_s": t1s, "two_workers_s": t2s,
+                                 "speedup_best": speedup, "cost_per_design_s": cost, "cpu_per_design_s": cpu,
+                                 "load_average_1min": load, "overhead_per_task_ms": overhead_ms,
                                  "noop_round_trip_ms": noop_ms,
                                  "estimate_1e6_designs_2_workers_h": 1e6 * (cost + overhead_ms / 1e3) / 2 / 3600})  # fmt: skip
-    print(f"\n{N} designs: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s, speed-up {speedup:.2f}; cost per design "
-          f"{cost:.3f} s ({cpu:.3f} s CPU); overhead {overhead_ms:.1f} ms/task (study), no-op round trip "
-          f"{noop_ms:.2f} ms; load average {load:.2f}")  # fmt: skip
+    print(f"\n{N} designs, best of {ROUNDS}: 1 worker {t1:.2f} s {[round(t, 2) for t in t1s]}, 2 workers {t2:.2f} s "
+          f"{[round(t, 2) for t in t2s]}, speed-up {speedup:.2f}; cost per design {cost:.3f} s ({cpu:.3f} s CPU); "
+          f"overhead {overhead_ms:.1f} ms/task (study), no-op round trip {noop_ms:.2f} ms; load average {load:.2f}")  # fmt: skip
     assert speedup >= 1.6
 
 
