@@ -1018,12 +1018,21 @@ def cmd_strength(args: argparse.Namespace) -> int:
     cs_area = math.pi * r_od**2 + g.z_circ * outline_area(pitch)  # the bore runs clockwise
     volumes = {"flexspline": fs_area * b, "circular_spline": cs_area * b}
     rated = rated_torque(design, mat, args.s_min, volume_mm3=volumes)
+    cupst = cup_rating = None
+    series = 0.0
+    if args.cup is not None:
+        from .strength.cup import cup_rated_torque, cup_strength
+
+        cupst = cup_strength(design, args.cup, model=args.coning, mat=mat)
+        cup_rating = cup_rated_torque(cupst, mat, args.s_min, design=design)
+        series = cupst.torsion["total"]
     _status.line("strength: load sharing and stiffness …")
     ls = load_sharing(design, args.torque if args.torque > 0 else 1e-9, n_psi=args.n_psi, E_MPa=mat.E_MPa, cs=cs)
-    t_top = max(args.torque, 0.05 * rated.torque_Nm, 1.0)
+    rating = rated.torque_Nm if cup_rating is None else min(rated.torque_Nm, cup_rating["torque_Nm"])
+    t_top = max(args.torque, 0.05 * rating, 1.0)
     torques = np.concatenate([-np.linspace(t_top, 0, 21)[:-1], np.linspace(0, t_top, 21)[1:]])
-    curve = stiffness_curve(design, torques, n_psi=args.n_psi, E_MPa=mat.E_MPa, cs=cs,
-                            rated_torque_Nm=rated.torque_Nm if rated.torque_Nm > 0 else None)  # fmt: skip
+    curve = stiffness_curve(design, torques, n_psi=args.n_psi, E_MPa=mat.E_MPa, cs=cs, series_compliance_rad_per_Nm=series,
+                            rated_torque_Nm=rating if rating > 0 else None)  # fmt: skip
     root = None
     if design.fillets.fs_root > 0:
         from .strength.rating import tooth_root_rating
@@ -1058,15 +1067,26 @@ def cmd_strength(args: argparse.Namespace) -> int:
             f"rated torque of the tooth root (S_min {args.s_min:g}): {root.rated_torque_Nm:.4g} N·m; the drive's "
             f"rating is the lower: {min(root.rated_torque_Nm, rated.torque_Nm):.4g} N·m",
         ]  # fmt: skip
-    drive = rated.torque_Nm if root is None else min(root.rated_torque_Nm, rated.torque_Nm)
+    drive = rating if root is None else min(root.rated_torque_Nm, rating)
     if rated.mass_kg:
-        lines.append(f"torque density (the {'rim' if root is None else 'drive'}'s rating / FS + CS mass): "
+        lines.append(f"torque density (the {'rim' if root is None and cup_rating is None else 'drive'}'s rating / FS + CS mass): "
                      f"{drive / rated.mass_kg:.4g} N·m/kg")  # fmt: skip
     else:
         lines.append("tooth root: not rated — it needs a root fillet (fillets.fs_root > 0, or --fillets auto); a sharp "
                      "corner's FE stress is singular")  # fmt: skip
-    lines.append("not yet included: the cup's coning, ratcheting, the WG bearing; the stiffness omits the cup's torsion "
-                 "and the WG (see the README)")  # fmt: skip
+    if cupst is not None and cup_rating is not None:
+        t = cupst.torsion
+        lines += [
+            f"cup ({args.coning} coning): diaphragm radial bending at the boss ±{cupst.diaphragm_radial_MPa:.2f} MPa, "
+            f"wall axial membrane ±{cupst.wall_axial_MPa:.3g} MPa (2 cycles per WG revolution)",
+            f"cup torsion in series with the teeth: {1 / t['total']:.4g} N·m/rad (diaphragm {1 / t['diaphragm']:.4g}, "
+            f"wall {1 / t['wall']:.4g}, rim {1 / t['rim']:.4g})",
+            f"rated torque of the diaphragm (S_min {args.s_min:g}): {cup_rating['torque_Nm']:.4g} N·m",
+        ]  # fmt: skip
+        lines.append("not yet included: ratcheting, the WG bearing and plug, the diaphragm's root fillet (see the README)")
+    else:
+        lines.append("not yet included: the cup (give --cup for its coning stresses and torsion), ratcheting, the WG "
+                     "bearing; the stiffness omits the cup's torsion and the WG (see the README)")  # fmt: skip
     figs = {"rim_bending": plot_rim_bending(fat.stress.bending, st), "tooth_loads": plot_tooth_loads(ls, st),
             "stiffness": plot_stiffness(curve, st), "goodman": plot_goodman(fat, mat, st)}  # fmt: skip
     data = {"design": design.to_dict(), "settings": st, "lines": lines, "rim": dict(fat.settings),
@@ -1074,7 +1094,8 @@ def cmd_strength(args: argparse.Namespace) -> int:
             "rated_torque_Nm": rated.torque_Nm, "rated": dict(rated.settings), "volumes_mm3": volumes,
             "load_sharing": ls.as_dict(), "lost_motion_arcsec": curve.lost_motion_arcsec,
             "stiffness": {"torques_Nm": curve.torques_Nm, "theta_mean_rad": curve.theta_mean_rad},
-            "tooth_root": None if root is None else root.as_dict()}  # fmt: skip
+            "tooth_root": None if root is None else root.as_dict(),
+            "cup": None if cupst is None else {**cupst.as_dict(), "rating": cup_rating}}  # fmt: skip
     paths = write_strength_report(out, data, figs)
     _refresh_html(out)
     if root is not None:
@@ -1327,6 +1348,11 @@ def build_parser() -> argparse.ArgumentParser:
     sg.add_argument("--materials", default=None, metavar="FILE", help="a TOML file of your own materials")
     sg.add_argument("--speed-rpm", type=_float_flag(1e-3, 1e6), default=None, metavar="RPM",
                     help="input (WG) speed for the life in hours, rpm")  # fmt: skip
+    sg.add_argument("--cup", default=None, metavar="K=V,...",
+                    help="a cup flexspline of these proportions (see swgcad cup --help; '' for the defaults): its "
+                         "coning stresses, diaphragm rating and torsion in the stiffness")  # fmt: skip
+    sg.add_argument("--coning", choices=["linear", "shell"], default="shell",
+                    help="coning model for --cup (default shell: the linear model has no wall membrane stress)")  # fmt: skip
     sg.add_argument("--s-min", type=_float_flag(1.000001, 100.0), default=1.5, metavar="S",
                     help="least safety factor for the rated torque, > 1 (default 1.5)")  # fmt: skip
     sg.add_argument(

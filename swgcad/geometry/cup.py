@@ -55,6 +55,8 @@ __all__ = [
     "cup_geometry",
     "coning",
     "diaphragm_stiffness",
+    "diaphragm_coefficients",
+    "diaphragm_root_curvature",
     "parse_cup",
 ]
 
@@ -167,6 +169,24 @@ def cup_geometry(design: Design, cup: Any = None, bore: float | None = None) -> 
     return CupGeometry(bore, wall, L, td, r_boss, r_bb, h_boss, b, t, design.r_m, c["wg_position"], c)
 
 
+def diaphragm_coefficients(r_in: float, r_out: float, nu: float, n: int = N_LOBES) -> NDArray[np.float64]:
+    """(A, B, C, D) of the annular plate's deflection f = A r^n + B r^(n+2) + C r^−n + D r^(2−n)
+    (∇⁴w = 0, w = f(r) cos nθ; n ≥ 2) for a unit edge deflection: clamped at ``r_in`` (f = f' = 0),
+    f = 1 and M_r = 0 at ``r_out``."""
+    pw = np.array([n, n + 2, -n, 2 - n], dtype=float)
+    fa, fa1 = r_in**pw, pw * r_in ** (pw - 1)
+    fb, fb1, fb2 = r_out**pw, pw * r_out ** (pw - 1), pw * (pw - 1) * r_out ** (pw - 2)
+    mr = fb2 + nu * (fb1 / r_out - n * n * fb / r_out**2)
+    return np.linalg.solve(np.array([fa, fa1, fb, mr]), np.array([0.0, 0.0, 1.0, 0.0]))
+
+
+def diaphragm_root_curvature(r_in: float, r_out: float, nu: float, n: int = N_LOBES) -> float:
+    """f''(r_in) per unit edge deflection: at the clamped boss M_r = −D·f''·a (f = f' = 0 there)."""
+    pw = np.array([n, n + 2, -n, 2 - n], dtype=float)
+    c = diaphragm_coefficients(r_in, r_out, nu, n)
+    return float((pw * (pw - 1) * r_in ** (pw - 2)) @ c)
+
+
 def diaphragm_stiffness(r_in: float, r_out: float, thickness: float, nu: float, n: int = N_LOBES) -> float:
     """Edge stiffness k of an annular Kirchhoff plate (E = 1) clamped at ``r_in`` and free to
     rotate (M_r = 0) at ``r_out``, under an edge deflection a·cos nθ: its bending energy is
@@ -174,18 +194,7 @@ def diaphragm_stiffness(r_in: float, r_out: float, thickness: float, nu: float, 
     f = A r^n + B r^(n+2) + C r^−n + D r^(2−n) (∇⁴w = 0; n ≥ 2)."""
     D = thickness**3 / (12 * (1 - nu * nu))
     pw = np.array([n, n + 2, -n, 2 - n], dtype=float)
-
-    def rows(r):
-        f = r**pw
-        f1 = pw * r ** (pw - 1)
-        f2 = pw * (pw - 1) * r ** (pw - 2)
-        return f, f1, f2
-
-    fa, fa1, _ = rows(r_in)
-    fb, fb1, fb2 = rows(r_out)
-    mr = fb2 + nu * (fb1 / r_out - n * n * fb / r_out**2)
-    A = np.array([fa, fa1, fb, mr])
-    coef = np.linalg.solve(A, np.array([0.0, 0.0, 1.0, 0.0]))
+    coef = diaphragm_coefficients(r_in, r_out, nu, n)
     # energy by Gauss-Legendre over r (θ integrated: cos² and sin² give π)
     x, w = np.polynomial.legendre.leggauss(64)
     r = 0.5 * (r_out - r_in) * x + 0.5 * (r_out + r_in)
