@@ -164,15 +164,18 @@ def test_catalogue_fit_is_consistent(size20_curve):
     assert size20_curve.lost_motion_arcsec == pytest.approx(lm * 180 / math.pi * 3600, rel=1e-9)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured: the tooth-contact model gives K1 = 8.3e5 N·m/rad for the size-20 class against the "
-    "catalogue's 1.58e4 (52x stiffer); the FS cup torsion, WG bearing/plug and FS rim radial deflection "
-    "and real tooth clearances are not modelled",
-)
-def test_size20_K1_within_a_factor_2_of_the_catalogue(size20_curve):
+def test_size20_K1_with_the_cup_within_a_factor_2_of_the_catalogue():
+    """The catalogue unit is a cup (CSF): with the default cup's torsion (rim, wall, diaphragm;
+    swgcad.strength.cup, proportions as built, not fitted) in series with the teeth, K1 = 2.4e4
+    N·m/rad against 1.58e4 (measured 1.52×).  Teeth alone give 8.3e5 (52×): the next test."""
+    from swgcad.strength.cup import cup_strength
+
     cat = CATALOGUE_CSF_20_100
-    k = catalogue_stiffness(size20_curve, cat["T1_Nm"], cat["T2_Nm"])
+    series = cup_strength(SIZE20, model="shell").torsion["total"]
+    T = np.r_[-np.linspace(0.25, 40.0, 24)[::-1], 0.0, np.linspace(0.25, 40.0, 24)]
+    curve = stiffness_curve(SIZE20, T, rated_torque_Nm=cat["rated_torque_Nm"], n_psi=12,
+                            series_compliance_rad_per_Nm=series)  # fmt: skip
+    k = catalogue_stiffness(curve, cat["T1_Nm"], cat["T2_Nm"])
     assert 0.5 <= k.K1_Nm_per_rad / cat["K1_Nm_per_rad"] <= 2.0
 
 
