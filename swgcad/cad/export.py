@@ -1,6 +1,8 @@
-"""Kernel writers of the CAD outputs: STEP per part and the assembly (OCP, no cadquery), binary
-STL (manifold3d prisms of the sampled outlines; the kernel's mesher for the cup), and the DXF
-outlines for wire-EDM (DCA as true ARC and LINE entities, CS flanks as SPLINE or a fine polyline).
+"""Kernel writers of the CAD outputs: STEP per part and the assembly (OCP's XCAF writer, no
+cadquery; every product named), binary STL (manifold3d prisms of the sampled outlines; the
+kernel's mesher for the cup), and the DXF outlines for wire-EDM CAM (the DCA as true ARC and LINE
+entities; the CS flanks and the cam as G1 biarcs within :data:`DXF_TOL_MM`, cubic SPLINEs or
+polylines).
 
 Every file is written to a temporary name and moved into place: complete or absent.
 """

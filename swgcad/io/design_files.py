@@ -5,9 +5,9 @@ design and the flank tables.
 Work is done once: the conjugate solve carried by ``Parts`` feeds the DXF, the CSV and the STEP;
 the deformed flexspline is built once, for the assembly STEP, and drawn from its 2-D outline.
 With ``parallel=True`` (the command line's choice) and where a fork is safe, the STEP files are
-written by two children (the part files; the deformed flexspline and the assembly) while this
-process meshes, draws and writes the tables, so both cores stay busy; by default everything runs
-here, in order.
+written by two children (the part files; the deformed flexspline and the assembly) and the DXF by
+a third (its biarc fit loads scipy, which nothing else here needs) while this process meshes,
+draws and writes the tables, so both cores stay busy; by default everything runs here, in order.
 
 Every file is written to a temporary name and moved into place: complete or absent.
 """
