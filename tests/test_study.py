@@ -391,6 +391,8 @@ BAD = [
     ('compute = ["check"]\n[check]\nn_psi = 3\n[vary.fields]\n"tooth.addendum" = [0.6]\n', "check.n_psi"),
     ('compute = ["zones"]\nbase = "paper-final"\n[vary.fields]\n"tooth.addendum" = [0.6]\n', "base"),
     ('compute = ["zones"\n', "valid TOML"),
+    ('compute = ["tolerance"]\n[vary.fields]\n"tolerance.grade" = [4, 12]\n', "vary.fields.tolerance.grade"),
+    ('compute = ["zones"]\n[vary.fields]\n"tolerance.grade" = [4, 5]\n', "not in compute"),
     ('compute = ["zones"]\n[vary.fields]\n"tooth.addendum" = [0.6, 0.6]\n', "each design once"),
     ('compute = ["zones"]\n[vary]\nmethod = "list"\ndesigns = [{ "tooth.addendum" = 0.619 }, {}]\n', "each design once"),
 ]  # fmt: skip
@@ -491,3 +493,36 @@ def test_the_fe_strength_model_rates_the_tooth_root_by_the_fe():
     root = tooth_root_rating(d, material("4340"), 0.0, s_min=1.5, n_psi=4).rated_torque_Nm
     assert row["strength.root_Nm"] == root and row["strength.fillet_coeff"] == 0.4684
     assert row["strength.rated_torque_Nm"] == min(root, row["strength.rim_Nm"])
+
+
+def test_a_task_setting_can_be_varied_like_a_design_field(tmp_path):
+    """The tolerance Monte Carlo as a study over the ISO class and the seed: each row's Monte Carlo
+    ran with its own settings (the table says which), and a coarser class interferes more often."""
+    text = """
+name = "grades"
+base = "paper-optimized"
+compute = ["tolerance"]
+[vary.fields]
+"tolerance.grade" = [4, 6]
+"tolerance.seed" = [1, 2]
+[tolerance]
+samples = 40
+n_psi = 24
+n_grid = 61
+"""
+    res = run_study(_write(tmp_path / "g.toml", text.replace("[vary.fields]", '[vary]\nmethod = "grid"\n[vary.fields]')),
+                    tmp_path / "o", serial=True)  # fmt: skip
+    rows = _rows(res.path)
+    assert [(r["settings.tolerance.grade"], r["settings.tolerance.seed"]) for r in rows] == [
+        (4, 1),
+        (4, 2),
+        (6, 1),
+        (6, 2),
+    ]
+    assert len({r["key"] for r in rows}) == 4 and all(r["status"] == "ok" for r in rows)
+    assert all("class 4" in r["tolerance.source"] for r in rows[:2]) and all(
+        "class 6" in r["tolerance.source"] for r in rows[2:]
+    )
+    assert rows[0]["tolerance.fs_profile_um"] < rows[2]["tolerance.fs_profile_um"]  # the bands the class gives
+    assert rows[0]["tolerance.backlash_p50_um"] != rows[1]["tolerance.backlash_p50_um"]  # another seed, other drives
+    assert min(r["tolerance.p_interference"] for r in rows[2:]) > max(r["tolerance.p_interference"] for r in rows[:2])

@@ -16,7 +16,9 @@ A study file (TOML, UTF-8, at most 1 MB) looks like::
     [summary]                          # a table per computed task: its settings (TASK_DEFAULTS)
     n_psi = 90
 
-``grid`` takes for each field a list of values or ``{start, stop, num}`` (``num`` points, both
+A field may also be a setting of a computed task (``tolerance.grade``, ``tolerance.seed``,
+``optimize.seed``): each design's task then runs with its value.  ``grid`` takes for each field a
+list of values or ``{start, stop, num}`` (``num`` points, both
 ends included) and crosses them (the first field varies slowest).  ``lhs`` takes ``n``, ``seed``
 and ``{min, max}`` per field: a Latin hypercube (scipy.stats.qmc, seeded; whole-number fields
 rounded).  ``list`` takes ``designs = [{field = value, …}, …]``.  ``catalogue`` takes ``sizes``
@@ -202,6 +204,21 @@ def design_fields() -> dict[str, str]:
 _FIELDS = design_fields()
 
 
+def _setting_kind(value: Any) -> str:
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        return "other"
+    return type(value).__name__
+
+
+_SETTINGS = {f"{t}.{k}": _setting_kind(v) for t, d in TASK_DEFAULTS.items() for k, v in d.items()
+             if _setting_kind(v) != "other"}  # fmt: skip
+"""Task settings a study may vary like a design field (``tolerance.grade``, ``optimize.seed``)."""
+
+
+def _kind_of(name: str) -> str:
+    return _FIELDS[name] if name in _FIELDS else _SETTINGS[name]
+
+
 def flat_design(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     """A nested design dict (:meth:`Design.to_dict`) as dotted keys (``tooth.addendum``)."""
     out: dict[str, Any] = {}
@@ -215,7 +232,11 @@ def flat_design(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def _field_value(name: str, value: Any, where: str) -> Any:
-    """A value for design field ``name``, of its type (validated in full by the design itself)."""
+    """A value for design field ``name``, of its type (validated in full by the design itself), or
+    for task setting ``name`` (validated as the task's table would be)."""
+    if name in _SETTINGS:
+        task, key = name.split(".", 1)
+        return _TASK_CHECKS[task][key](value, where)
     kind = _FIELDS[name]
     if kind == "str":
         if not isinstance(value, str):
@@ -227,8 +248,9 @@ def _field_value(name: str, value: Any, where: str) -> Any:
 
 
 def _check_field(name: Any, where: str) -> str:
-    if not isinstance(name, str) or name not in _FIELDS:
-        raise ParameterError(where, name, "a design field: " + ", ".join(_FIELDS))
+    if not isinstance(name, str) or (name not in _FIELDS and name not in _SETTINGS):
+        raise ParameterError(where, name, "a design field (" + ", ".join(_FIELDS) + ") or a task setting "
+                             "(" + ", ".join(_SETTINGS) + ")")  # fmt: skip
     return name
 
 
@@ -275,10 +297,15 @@ class Study:
         base = self.base.to_dict()
         base_flat = {k: v for k, v in flat_design(base).items() if k != "name"}
         out = []
-        for i, (changes, labels) in enumerate(zip(self.points, self.labels)):
-            key = design_key(base_flat, changes, self.tasks)
-            name = f"{self.name[:60]}-{key[:10]}"
-            out.append(Job(i, key, name, dict(changes), dict(labels), base, self.tasks))
+        for i, (point, labels) in enumerate(zip(self.points, self.labels)):
+            changes = {k: v for k, v in point.items() if k in _FIELDS}
+            tasks = {t: dict(st) for t, st in self.tasks.items()}
+            for k, v in point.items():  # a varied task setting: this design's task runs with it
+                if k in _SETTINGS:
+                    t, name = k.split(".", 1)
+                    tasks[t][name] = v
+            key = design_key(base_flat, changes, tasks)
+            out.append(Job(i, key, f"{self.name[:60]}-{key[:10]}", changes, dict(labels), base, tasks))
         return out
 
     def settings(self) -> dict[str, Any]:
@@ -365,6 +392,10 @@ def study_from_dict(data: Mapping[str, Any], *, root: str | Path = ".") -> Study
         raise ParameterError("vary", dict(vary), "at least one design")
     if len(points) > MAX_DESIGNS:
         raise ParameterError("vary", len(points), f"at most {MAX_DESIGNS} designs in one study")
+    for k in {k for p in points for k in p if k in _SETTINGS}:
+        if k.split(".", 1)[0] not in ordered:
+            raise ParameterError(f"vary.fields.{k}", k, f"a setting of a computed task ({k.split('.', 1)[0]!r} "
+                                 "is not in compute)")  # fmt: skip
     src = {k: v for k, v in data.items()}
     study = Study(str(name), base, method, ordered, tasks, tuple(points), tuple(labels), workers, src)
     seen: dict[str, int] = {}
@@ -421,7 +452,7 @@ def _fields_table(vary: Mapping[str, Any]) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for k, v in t.items():
             key = prefix + k
-            if isinstance(v, Mapping) and not (set(v) & _RANGE_KEYS) and key not in _FIELDS:
+            if isinstance(v, Mapping) and not (set(v) & _RANGE_KEYS) and key not in _FIELDS and key not in _SETTINGS:
                 out.update(walk(v, key + "."))
             else:
                 out[key] = v
@@ -449,7 +480,7 @@ def _grid_values(name: str, spec: Any) -> list[Any]:
         unknown = sorted(set(spec) - {"start", "stop", "num"})
         if unknown or not {"start", "stop", "num"} <= set(spec):
             raise ParameterError(where, dict(spec), "a list of values or {start, stop, num}")
-        if _FIELDS[name] == "str":
+        if _kind_of(name) == "str":
             raise ParameterError(where, dict(spec), f"a list of values ({name} is a text field)")
         start = real_number(spec["start"], where + ".start", -1e12, 1e12)
         stop = real_number(spec["stop"], where + ".stop", -1e12, 1e12)
@@ -490,7 +521,7 @@ def _lhs(vary: Mapping[str, Any], base: Design) -> tuple[list[dict[str, Any]], l
         where = f"vary.fields.{k}"
         if not isinstance(spec, Mapping) or set(spec) != {"min", "max"}:
             raise ParameterError(where, spec, "{min, max} for a Latin hypercube")
-        if _FIELDS[k] == "str":
+        if _kind_of(k) == "str":
             raise ParameterError(where, dict(spec), f"a numeric field ({k} is text: vary it on a grid)")
         lo = real_number(spec["min"], where + ".min", -1e12, 1e12)
         hi = real_number(spec["max"], where + ".max", -1e12, 1e12)
@@ -505,7 +536,8 @@ def _lhs(vary: Mapping[str, Any], base: Design) -> tuple[list[dict[str, Any]], l
         p: dict[str, Any] = {}
         for (k, lo, hi), x in zip(bounds, row):
             v = lo + (hi - lo) * float(x)
-            p[k] = int(round(v)) if _FIELDS[k] == "int" else v
+            v = int(round(v)) if _kind_of(k) == "int" else v
+            p[k] = _field_value(k, v, f"vary.fields.{k}") if k in _SETTINGS else v
         points.append(p)
     return points, [{} for _ in points]
 
