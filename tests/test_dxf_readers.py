@@ -266,8 +266,8 @@ def test_freecad_reads_every_entity_and_the_outline_matches(parts, dxfs, mode, t
 # ------------------------------------------------------------------ LibreCAD
 def _pdf_strokes(pdf: Path) -> list[np.ndarray]:
     """The stroked paths of a PDF's content streams as polylines in its drawing units (``m``/``l``
-    points, and each Bézier ``c`` sampled at quarters); a path that is not stroked (a clip) is
-    left out."""
+    points, and each Bézier ``c`` sampled 32 times); a path that is not stroked (a clip) is left
+    out."""
     paths: list[np.ndarray] = []
     for raw in re.findall(rb"stream\r?\n(.*?)\r?\nendstream", pdf.read_bytes(), re.S):
         try:
@@ -287,7 +287,7 @@ def _pdf_strokes(pdf: Path) -> list[np.ndarray]:
             elif op == "c" and len(tok) == 7 and cur:
                 p0 = np.array(cur[-1])
                 p1, p2, p3 = (np.array([float(tok[i]), float(tok[i + 1])]) for i in (0, 2, 4))
-                for t in (0.25, 0.5, 0.75, 1.0):
+                for t in np.arange(1, 33) / 32.0:
                     q = (1 - t) ** 3 * p0 + 3 * (1 - t) ** 2 * t * p1 + 3 * (1 - t) * t * t * p2 + t**3 * p3
                     cur.append((float(q[0]), float(q[1])))
             elif op in ("S", "s") and len(cur) > 1:
