@@ -187,15 +187,19 @@ conjugate points (the fit to the solid's flank B-spline gets what the B-spline's
 leaves), the cam's within it of the solid's cam.  Measured and reported by :func:`write_dxf`."""
 _DXF_SAMPLES_PER_SPAN = 4
 """Points per knot span of a B-spline handed to the biarc fit (at least 200 per curve)."""
+_DXF_MAX_SAMPLES = 1500
+"""At most this many (the cam's 1441 spans: one point a span, 0.1 mm apart; the fit checks four
+interpolant points between neighbours, and its arcs are then measured against the curve itself)."""
 
 
 def _curve_samples(curve, closed: bool, least: int = 200) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Points and tangents (N, 2) of a Geom B-spline, uniform in parameter, ``_DXF_SAMPLES_PER_SPAN``
-    per knot span and at least ``least`` (the last point repeats the first when ``closed``)."""
+    per knot span up to ``_DXF_MAX_SAMPLES``, and at least ``least`` (the last point repeats the
+    first when ``closed``)."""
     from OCP.gp import gp_Pnt, gp_Vec
 
     u0, u1 = curve.FirstParameter(), curve.LastParameter()
-    n = max(least, _DXF_SAMPLES_PER_SPAN * (curve.NbKnots() - 1)) + 1
+    n = max(least, min(_DXF_SAMPLES_PER_SPAN * (curve.NbKnots() - 1), _DXF_MAX_SAMPLES)) + 1
     us = np.linspace(u0, u1, n)
     P, T = np.empty((n, 2)), np.empty((n, 2))
     p, v = gp_Pnt(), gp_Vec()
