@@ -5,8 +5,9 @@ written as STEP into ``out/template-bd/`` (one file per part, its product named 
 
 In a cqgi client (CQ-editor, ``cq-cli``) it works too: those take cadquery objects, not build123d
 ones, so there it shows the same solids as cadquery shapes (the one OCP underneath both) — with
-``as_assembly = 1`` (default) one named, coloured assembly, which is what ``cq-cli --codec step``
-exports (it exports only the first object shown), with ``as_assembly = 0`` the three parts.
+``as_assembly = 1`` (default) one named, coloured assembly of the drive (the flexspline deformed by
+the WG), which is what ``cq-cli --codec step`` exports (it exports only the first object shown),
+with ``as_assembly = 0`` the three parts as made.
 """
 
 from pathlib import Path
@@ -49,13 +50,8 @@ for key, shape in shapes.items():
 if "show_object" in globals():  # a cqgi client: CQ-editor or cq-cli
     if as_assembly not in (0, 1):
         raise ValueError(f"as_assembly = {as_assembly!r} is not allowed: 0 or 1")
-    if as_assembly:
-        import cadquery as cq
-
-        assembly = cq.Assembly(name=design.name)
-        for key in shapes:
-            assembly.add(getattr(parts, key), name=key, color=cq.Color(*(c / 255 for c in colours[key])))
-        show_object(assembly, name=design.name)  # noqa: F821
+    if as_assembly:  # the drive assembled: the flexspline deformed by the WG, as in the CadQuery template
+        show_object(parts.assembly(0.0), name=design.name)  # noqa: F821
     else:
         for key in shapes:
             show_object(getattr(parts, key), name=key, options={"color": colours[key]})  # noqa: F821

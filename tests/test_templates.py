@@ -114,9 +114,8 @@ def test_templates_through_cq_cli_export_all_three_parts_by_default(tmp_path, te
     assert r.returncode == 0 and step.exists(), r.stderr[-2000:]
     solids = cq.importers.importStep(str(step)).solids().vals()
     assert len(solids) == 3 and all(s.isValid() for s in solids)
-    deformed, undeformed = _expected_volume()
-    want = deformed if template.endswith("_cq.py") else undeformed  # the bd template shows the parts as made
-    assert sum(s.Volume() for s in solids) == pytest.approx(want, rel=1e-6)
+    deformed, _ = _expected_volume()
+    assert sum(s.Volume() for s in solids) == pytest.approx(deformed, rel=1e-6)  # the drive, the FS deformed
     back = step_products(step)
     assert sorted(back["components"]) == ["circular_spline", "flexspline", "wave_generator"], back
 
@@ -190,15 +189,21 @@ def _has_cq_editor() -> bool:
 
 @pytest.mark.slow
 @pytest.mark.skipif(not _has_cq_editor(), reason="needs CQ-editor (pip cq-editor==0.7.0) and xvfb-run (apt xvfb)")
-@pytest.mark.parametrize("as_assembly", [1, 0])
-def test_cq_template_in_cq_editor_under_xvfb(tmp_path, as_assembly):
+@pytest.mark.parametrize(
+    ("template", "as_assembly", "tree"),
+    [("strain_wave_gear_cq.py", 1, ["template"]),
+     ("strain_wave_gear_cq.py", 0, ["circular_spline", "flexspline", "wave_generator"]),
+     ("strain_wave_gear_bd.py", 1, ["template-bd"])],
+)  # fmt: skip
+def test_templates_in_cq_editor_under_xvfb(tmp_path, template, as_assembly, tree):
     """CQ-editor 0.7.0 itself, headless under Xvfb: it opens the template, renders it, lists the
-    objects in its object tree with their names, and its 3-D view shows the parts' colours."""
+    objects in its object tree with their names, and its 3-D view shows the parts' colours (the
+    build123d template too: it hands CQ-editor cadquery objects)."""
     import json
 
     from PIL import Image
 
-    text = (TEMPLATES / "strain_wave_gear_cq.py").read_text()
+    text = (TEMPLATES / template).read_text()
     for k, v in {**SMALL, "as_assembly": as_assembly}.items():  # the parameters are the literals
         text = text.replace(f"\n{k} = ", f"\n{k} = {v!r}  # was ", 1)
     script = tmp_path / "gear.py"
@@ -213,7 +218,7 @@ def test_cq_template_in_cq_editor_under_xvfb(tmp_path, as_assembly):
     assert res.exists(), r.stdout[-2000:] + r.stderr[-2000:]
     out = json.loads(res.read_text())
     assert out["error"] is None and not out["exception"], out
-    assert out["tree"] == (["template"] if as_assembly else ["circular_spline", "flexspline", "wave_generator"])
+    assert out["tree"] == tree
     from matplotlib.colors import rgb_to_hsv
 
     hsv = rgb_to_hsv(np.asarray(Image.open(shot).convert("RGB")) / 255.0)
