@@ -38,7 +38,7 @@ RANKS: dict[str, int] = {
     "swgcad.strength": 4,  # planned: materials, rim bending, FE, fatigue
     # rank 5
     "swgcad.io": 5,
-    "swgcad.study": 5,  # planned: sweeps, catalogues, Monte Carlo (may use optimize, strength, …)
+    "swgcad.study": 5,  # sweeps, catalogues, Monte Carlo on Dask (may use optimize, strength, …)
     # rank 6: the top — the CLI, ``python -m swgcad`` and the facade (swgcad/__init__.py)
     "swgcad.cli": 6,
     "swgcad.__main__": 6,
@@ -54,6 +54,12 @@ EXCLUSIVE: dict[str, str] = {
     "OCP": "swgcad.cad",
     "matplotlib": "swgcad.io",
     "mpl_toolkits": "swgcad.io",
+    # the design studies (issue 16): the distributed engine and the Parquet table stay in study/,
+    # the progress bar in the CLI (the library reports progress through a callback)
+    "dask": "swgcad.study",
+    "distributed": "swgcad.study",
+    "pyarrow": "swgcad.study",
+    "tqdm": "swgcad.cli",
 }
 
 # edges allowed by rank but only inside functions (a kernel is never loaded by ``import swgcad.io``)
@@ -284,6 +290,14 @@ def test_kernels_and_matplotlib_stay_in_their_package():
     assert _check("import importlib\nimportlib.import_module('matplotlib')\n", "swgcad.analysis.summary")
     assert not _check("import cadquery\nfrom OCP.gp import gp_Pnt\n", "swgcad.cad.parts")
     assert not _check("import matplotlib\nfrom mpl_toolkits.mplot3d import art3d\n", "swgcad.io.plots")
+
+
+def test_dask_and_parquet_stay_in_study_and_the_progress_bar_in_the_cli():
+    assert _check("def f():\n    from distributed import Client\n", "swgcad.optimize.search")
+    assert _check("import pyarrow.parquet as pq\n", "swgcad.io.study_files")
+    assert _check("def f():\n    from tqdm import tqdm\n", "swgcad.study.runner")
+    assert not _check("def f():\n    import dask\n    from distributed import LocalCluster\n", "swgcad.study.runner")
+    assert not _check("def f():\n    from tqdm import tqdm\n", "swgcad.cli")
 
 
 def test_an_unranked_subpackage_is_an_error_not_a_pass():

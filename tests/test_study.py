@@ -526,3 +526,14 @@ n_grid = 61
     assert rows[0]["tolerance.fs_profile_um"] < rows[2]["tolerance.fs_profile_um"]  # the bands the class gives
     assert rows[0]["tolerance.backlash_p50_um"] != rows[1]["tolerance.backlash_p50_um"]  # another seed, other drives
     assert min(r["tolerance.p_interference"] for r in rows[2:]) > max(r["tolerance.p_interference"] for r in rows[:2])
+
+
+def test_importing_the_study_package_loads_no_engine():
+    """``import swgcad.study`` (and so the CLI's parser) loads neither Dask nor pyarrow: they load
+    when a study runs."""
+    code = (
+        "import sys, swgcad.study, swgcad.cli; print(sorted({m.split('.')[0] for m in sys.modules} & "
+        "{'dask', 'distributed', 'pyarrow', 'tqdm', 'matplotlib'}))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]" and out.stderr == "", (out.stdout, out.stderr)
