@@ -489,10 +489,29 @@ def _kernel_overlap(a, b) -> tuple[float, int]:
     return g.Mass(), n
 
 
+def _bopcheck_faulty(a, b) -> bool:
+    """OCC's BOPCheck (``BOPAlgo_ArgumentAnalyzer`` in self-interference mode) of the compound of
+    two shapes: True when it finds them intersecting, as CAD tools' checks of an assembly do."""
+    from OCP.BOPAlgo import BOPAlgo_ArgumentAnalyzer
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    comp, bb = TopoDS_Compound(), BRep_Builder()
+    bb.MakeCompound(comp)
+    bb.Add(comp, a)
+    bb.Add(comp, b)
+    an = BOPAlgo_ArgumentAnalyzer()
+    an.SetShape1(comp)
+    an.SelfInterMode = True
+    an.Perform()
+    return bool(an.HasFaulty())
+
+
 @pytest.mark.slow
 def test_assembly_clearance_leaves_no_slivers(tmp_path):
     """The zero-backlash assembly's CS and deformed FS overlap in slivers by the kernel's own
-    boolean (what CAD interference tools list); the assembly with a 1 µm clearance has none, its
+    boolean (what CAD interference tools list) and BOPCheck calls them self-intersecting; the
+    assembly with a 1 µm clearance has neither, its
     STEP re-reads with the opened CS, and the opened CS's end face is the nominal one less the
     flank band (area change ≈ clearance × the tooth-space outline length)."""
     import cadquery as cq
@@ -509,6 +528,8 @@ def test_assembly_clearance_leaves_no_slivers(tmp_path):
     opened = p.cs_with_clearance(1.0)
     assert p.cs_with_clearance(1.0) is opened and p.cs_with_clearance(0.0) is p.shapes["circular_spline"]
     assert _kernel_overlap(_end_face(opened), fs) == (0.0, 0)
+    assert _bopcheck_faulty(_end_face(p.shapes["circular_spline"]), fs)  # what BOPCheck said of assembly.step
+    assert not _bopcheck_faulty(_end_face(opened), fs)
     export_all(p, tmp_path, ("step",), assembly_clearance_um=1.0)
     back = cq.importers.importStep(str(tmp_path / "assembly_clearance.step")).solids().vals()
     assert len(back) == 3 and all(s.isValid() for s in back)
