@@ -537,3 +537,36 @@ def test_importing_the_study_package_loads_no_engine():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]" and out.stderr == "", (out.stdout, out.stderr)
+
+
+def test_the_command_shows_a_progress_bar_on_a_terminal_only(tmp_path):
+    """tqdm on stderr when it is a terminal (a pseudo-terminal here); nothing on a pipe."""
+    import pty
+
+    study = _write(tmp_path / "s.toml", ZONES)
+    import fcntl
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # a terminal has a size
+    try:
+        proc = subprocess.run([str(VENV_BIN / "swgcad"), "study", str(study), "--serial", "--out", str(tmp_path / "a")],
+                              stdout=subprocess.PIPE, stderr=slave, timeout=120)  # fmt: skip
+        os.close(slave)
+        chunks = []
+        while True:
+            try:
+                data = os.read(master, 65536)
+            except OSError:  # the terminal's other end is closed: all read
+                break
+            if not data:
+                break
+            chunks.append(data)
+    finally:
+        os.close(master)
+    bar = b"".join(chunks).decode("utf-8", "replace")
+    assert proc.returncode == 0 and "6/6" in bar and "design" in bar, bar[-300:]
+    piped = subprocess.run([str(VENV_BIN / "swgcad"), "study", str(study), "--serial", "--out", str(tmp_path / "b")],
+                           capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert piped.returncode == 0 and piped.stderr == "" and "6 designs" in piped.stdout
