@@ -570,3 +570,14 @@ def test_the_command_shows_a_progress_bar_on_a_terminal_only(tmp_path):
     piped = subprocess.run([str(VENV_BIN / "swgcad"), "study", str(study), "--serial", "--out", str(tmp_path / "b")],
                            capture_output=True, text=True, timeout=120)  # fmt: skip
     assert piped.returncode == 0 and piped.stderr == "" and "6 designs" in piped.stdout
+
+
+@pytest.mark.parametrize(
+    "kw, field",
+    [({"workers": 0}, "--workers"), ({"timeout_s": math.nan}, "--timeout-s"), ({"in_flight": 0}, "in_flight"),
+     ({"flush_every": -1}, "flush_every"), ({"flush_s": 0}, "flush_s"), ({"progress": 3}, "progress")],
+)  # fmt: skip
+def test_run_study_refuses_bad_keywords_before_any_work(kw, field, tmp_path):
+    with pytest.raises(ParameterError) as err:
+        run_study(_write(tmp_path / "s.toml", ZONES), tmp_path / "o", **kw)
+    assert err.value.field == field and not (tmp_path / "o").exists()

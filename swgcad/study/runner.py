@@ -175,6 +175,13 @@ def run_study(study: Study | str | Path, out: str | Path, *, scheduler: str | No
     timeout_s = real_number(timeout_s, "--timeout-s", 0.1, 3600.0)
     if workers is not None:
         workers = whole_number(workers, "--workers", 1, 1024)
+    if flush_every is not None:
+        flush_every = whole_number(flush_every, "flush_every", 1, 10_000_000)
+    if in_flight is not None:
+        in_flight = whole_number(in_flight, "in_flight", 1, 1_000_000)
+    flush_s = real_number(flush_s, "flush_s", 0.0, 1e6, lo_open=True)
+    if progress is not None and not callable(progress):
+        raise ParameterError("progress", progress, "None or a callable progress(done, total)")
     if serial and scheduler is not None:
         raise ParameterError("--scheduler", scheduler, "no scheduler with --serial (it runs in this process)")
     jobs = study.jobs()
