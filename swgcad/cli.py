@@ -839,7 +839,9 @@ def cmd_check(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- hob
 def cmd_cup(args: argparse.Namespace) -> int:
     """The cup flexspline in 3-D: coning, meshing per section, longitudinal modification, 3-D check."""
-    from .analysis.sections import compensate, sections
+    import numpy as np
+
+    from .analysis.sections import compensate, cs_at, section_designs, sections
     from .geometry.cup import coning, cup_geometry
     from .io.cup_report import save_cup_figures, write_cup_report
 
@@ -847,35 +849,36 @@ def cmd_cup(args: argparse.Namespace) -> int:
     out = _out_dir(args, design)
     cg = cup_geometry(design, args.cup)  # bad proportions: one line, exit 2
     con = coning(design, cg, model=args.coning)
-    kw = {"n_sections": args.sections, "design_at": args.design_at}
+    cs, z_cs = cs_at(design, con, args.design_at)  # the one CS: the sections, the 3-D check and its file
+    kw = {"n_sections": args.sections, "cs": cs}
     _status.line(f"cup: {args.sections} sections, {args.coning} coning …")
     before = sections(design, model=con, n_psi=args.n_psi, parallel=True, **kw)
     after = None
     if args.compensate != "none":
         _status.line(f"cup: sizing the longitudinal modification ({args.compensate}) …")
-        mod = compensate(design, model=con, shape=args.compensate, addendum=not args.keep_addendum, **kw)
+        mod = compensate(design, model=con, shape=args.compensate, addendum=args.addendum, **kw)
         after = sections(design, model=con, modification=mod, n_psi=args.n_psi, parallel=True, **kw)
+    modification = after.modification if after else None
     check3d = None
     if args.check_3d:
         from .check.cup3d import check_cup_3d
 
         _status.line(f"cup: 3-D check at {args.check_3d} WG angles …")
-        check3d = check_cup_3d(design, model=con, modification=after.modification if after else None,
-                               n_psi=args.check_3d, parallel=True)  # fmt: skip
-    fmts = tuple(dict.fromkeys(f.strip().lower() for f in args.formats.split(",") if f.strip()))
-    if any(f not in ("step", "stl") for f in fmts):
-        raise ParameterError("--formats", args.formats, "a comma list of step, stl")
+        check3d = check_cup_3d(design, model=con, modification=modification, cs=cs, n_psi=args.check_3d,
+                               n_mesh=args.sections, parallel=True)  # fmt: skip
     files = []
-    if fmts:
+    if args.formats:
         from .cad.cup3d import write_coned_fs
 
-        _status.line("cup: the modified flexspline solid …")
-        files += write_coned_fs(design, con, after.modification if after else None, out, fmts,
-                                n_loft=args.loft_sections)  # fmt: skip
+        n_loft = args.loft_sections
+        _status.line("cup: the modified flexspline solid (lofted) and the CS …")
+        cs_design = section_designs(design, con, np.array([z_cs]))[0]
+        files += write_coned_fs(design, con, modification, out, args.formats, n_loft=n_loft,
+                                cs_design=cs_design)  # fmt: skip
     _status.done()
     settings = {**con.settings, "design": design.name, "n_sections": args.sections, "n_psi": args.n_psi,
-                "compensate": args.compensate, "keep_addendum": args.keep_addendum,
-                "design_at_zeta": args.design_at, "check_3d_angles": args.check_3d}  # fmt: skip
+                "compensate": args.compensate, "addendum": args.addendum, "design_at_zeta": args.design_at,
+                "cs_design_section_z_mm": z_cs, "check_3d_angles": args.check_3d}  # fmt: skip
     write_cup_report(out, design.name, before, after, check3d, settings)
     others = {k: coning(design, cg, model=k) for k in ("linear", "shell") if k != args.coning}
     save_cup_figures(out, {args.coning: con, **others}, before, after, design.m, settings)
@@ -887,6 +890,13 @@ def cmd_cup(args: argparse.Namespace) -> int:
           + (f"; 3-D check {'INTERFERENCE' if check3d.any_interference else 'clear'}" if check3d else "")
           + f" -> {out / 'cup.md'}")  # fmt: skip
     return 3 if bad else 0
+
+
+def _cup_formats(text: str) -> tuple[str, ...]:
+    fmts = tuple(dict.fromkeys(f.strip().lower() for f in text.split(",") if f.strip()))
+    if any(f not in ("step", "stl") for f in fmts):
+        raise argparse.ArgumentTypeError(f"{text!r}: a comma list of step, stl")
+    return fmts
 
 
 def cmd_hob(args: argparse.Namespace) -> int:
@@ -1296,23 +1306,25 @@ def build_parser() -> argparse.ArgumentParser:
     sc3.add_argument("--coning", choices=["linear", "shell", "none"], default="linear",
                      help="coning model: linear (inextensional, default), shell (semi-membrane wall with the "
                           "diaphragm's bending), none (a ring: every section alike)")  # fmt: skip
-    sc3.add_argument("--sections", type=_int_flag(1, 201), default=11, metavar="N",
-                     help="sections over the face, 1 to 201 (default 11)")  # fmt: skip
+    sc3.add_argument("--sections", type=_int_flag(3, 201), default=11, metavar="N",
+                     help="sections over the face, rear to open end, 3 to 201 (default 11)")  # fmt: skip
     sc3.add_argument("--design-at", type=_float_flag(-1.0, 1.0), default=None, metavar="ZETA",
                      help="the section the CS is designed at, ζ = (z − z_wg)/b (default the WG plane)")  # fmt: skip
     sc3.add_argument("--compensate", choices=["sections", "relief", "crowning", "taper", "none"], default="sections",
                      help="longitudinal modification of the FS tooth thickness: per section (default, exact at "
                           "every section), relief (a+bζ+c|ζ|), crowning (a+bζ+cζ²), taper (a+bζ) or none")  # fmt: skip
-    sc3.add_argument("--keep-addendum", action="store_true",
-                     help="no addendum taper (by default the tip follows the coning so h_e holds over the face)")  # fmt: skip
+    sc3.add_argument("--addendum", choices=["rear", "hold", "none"], default="rear",
+                     help="addendum taper: rear (default: the tip raised where the coning lowers it, so h_e is "
+                          "nowhere below its design value), hold (h_e the design value on every section), none")  # fmt: skip
     sc3.add_argument("--n-psi", type=_int_flag(8, 3600), default=360, metavar="N",
                      help="WG angles of the section analysis, 8 to 3600 (default 360)")  # fmt: skip
     sc3.add_argument("--check-3d", type=_int_flag(0, 3600), default=0, metavar="N",
                      help="also intersect the coned 3-D teeth with the CS in manifold3d at N WG angles (0: off)")  # fmt: skip
-    sc3.add_argument("--formats", default="", metavar="LIST",
+    sc3.add_argument("--formats", type=_cup_formats, default=(), metavar="LIST",
                      help="write the modified flexspline ring as a lofted solid: step,stl")  # fmt: skip
-    sc3.add_argument("--loft-sections", type=_int_flag(2, 41), default=5, metavar="N",
-                     help="sections of the lofted solid, 2 to 41 (default 5)")  # fmt: skip
+    sc3.add_argument("--loft-sections", type=_int_flag(2, 41), default=None, metavar="N",
+                     help="sections of the lofted solid, 2 to 41 (default: the rows of the per-section "
+                          "modification, where it is exact; else 5)")  # fmt: skip
     sc3.set_defaults(func=cmd_cup)
     st = sub.add_parser("tolerance", help="Monte Carlo of the as-made drive under ISO 1328-1 tolerances")
     _design_args(st)

@@ -53,6 +53,41 @@ def test_the_beam_solver_gives_the_rigid_rotation_and_the_cantilever_closed_form
     assert np.max(np.abs(W - ref)) < 1e-6
 
 
+def test_the_beam_solver_matches_a_beam_on_an_elastic_foundation():
+    # EI·W⁗ + k·W = 0 on [0, L], W(0) = 0, W″(0) = 0, W(L) = 1, W″(L) = 0: the closed form on
+    # e^{±βz}(cos βz, sin βz), β = (k/4EI)^(1/4), against the Hermite elements with the foundation
+    L, EI, k = 40.0, 2.0, 0.05
+    b = (k / (4 * EI)) ** 0.25
+
+    def basis(z, d2=False):
+        ep, em, c, s_ = np.exp(b * z), np.exp(-b * z), np.cos(b * z), np.sin(b * z)
+        if not d2:
+            return np.array([ep * c, ep * s_, em * c, em * s_])
+        return 2 * b * b * np.array([-ep * s_, ep * c, em * s_, -em * c])
+
+    A = np.array([basis(0.0), basis(0.0, True), basis(L), basis(L, True)])
+    coef = np.linalg.solve(A, [0.0, 0.0, 1.0, 0.0])
+    z = np.linspace(0.0, L, 161)
+    zs, W, _ = cupmod._hermite_beam(z, np.full(160, EI), np.full(160, k), 0.0, L)
+    ref = coef @ basis(zs)
+    assert np.max(np.abs(W - ref)) < 1e-6 and np.max(np.abs(W - zs / L)) > 0.05  # the foundation matters here
+
+
+def test_the_beam_solver_matches_a_rotational_spring_at_the_diaphragm():
+    # no foundation, a spring k_r at z = 0: EI·W″(0) = k_r·W′(0), W(a) = 1, W″(a) = 0, straight beyond
+    a, EI, kr = 30.0, 3.0, 0.4
+    z = np.linspace(0.0, 40.0, 41)
+    zs, W, _ = cupmod._hermite_beam(z, np.full(40, EI), np.zeros(40), kr, a)
+    c1 = 1.0 / (a + kr * a * a / (3 * EI))
+    c2 = kr * c1 / (2 * EI)
+    c3 = -c2 / (3 * a)
+    inner = zs <= a
+    ref = c1 * zs + c2 * zs**2 + c3 * zs**3
+    slope_a = c1 + 2 * c2 * a + 3 * c3 * a * a
+    ref = np.where(inner, ref, 1.0 + slope_a * (zs - a))
+    assert np.max(np.abs(W - ref)) < 1e-9
+
+
 def test_diaphragm_energy_equals_the_work_of_the_kirchhoff_edge_shear():
     r0, r1, t, nu, n = 8.0, 27.0, 0.84, 0.3, 2
     k = diaphragm_stiffness(r0, r1, t, nu, n)
@@ -102,6 +137,17 @@ def test_bad_cup_proportions_are_refused(cup, needle):
     assert needle in str(e.value)
 
 
+def test_too_few_sections_and_bad_keywords_are_refused():
+    with pytest.raises(ParameterError, match="n_sections"):
+        sections(PAPER, n_sections=1)
+    with pytest.raises(ParameterError, match="addendum"):
+        compensate(PAPER, n_sections=3, addendum="no")
+    with pytest.raises(ParameterError, match="cs"):
+        sections(PAPER, n_sections=3, cs="x")
+    with pytest.raises(ParameterError, match="bore"):
+        cup_geometry(PAPER, bore=100.0)
+
+
 def test_cup_text_parses_like_the_dict():
     assert parse_cup("length_factor=1.2, wg_position=0.25") == {"length_factor": 1.2, "wg_position": 0.25}
 
@@ -131,13 +177,41 @@ def test_the_unmodified_cup_interferes_at_both_ends_and_meshes_at_the_wg_plane()
     assert s.effective_height - s.effective_height[2] == pytest.approx((s.factor - 1) * PAPER.u0, abs=1e-12)
 
 
-def test_the_modified_cup_is_clear_and_in_contact_at_every_section_with_h_e_held():
+def test_the_modified_cup_is_clear_and_in_contact_at_every_section_with_the_largest_h_e():
+    before = sections(PAPER, n_sections=5, n_psi=36)
     mod = compensate(PAPER, n_sections=5, shape="sections")
     s = sections(PAPER, n_sections=5, modification=mod, n_psi=36)
     assert not s.any_interference and not s.lost_contact.any(), s.j_min
-    assert s.effective_height == pytest.approx(np.full(5, s.effective_height[2]), abs=1e-12)
+    # the rear's tip is raised back to the design h_e, the open end keeps the deeper mesh it has
+    h_design = before.effective_height[2]
+    assert s.effective_height[:3] == pytest.approx(np.full(3, h_design), abs=1e-12)
+    assert s.effective_height[3:] == pytest.approx(before.effective_height[3:], abs=1e-12)
+    assert s.effective_height.min() == pytest.approx(h_design, abs=1e-12)
     # the end relief it asks for thins both ends
     assert mod.d_thickness(-0.5) < 0 and mod.d_thickness(0.5) < 0
+
+
+def test_hold_keeps_h_e_at_its_design_value_on_every_section():
+    mod = compensate(PAPER, n_sections=3, shape="sections", addendum="hold")
+    s = sections(PAPER, n_sections=3, modification=mod, n_psi=24)
+    assert not s.any_interference
+    assert s.effective_height == pytest.approx(np.full(3, s.effective_height[1]), abs=1e-12)
+
+
+@pytest.mark.parametrize("eps_times, interferes", [(2.0, True), (0.5, False)])
+def test_the_section_verdict_turns_at_epsilon(eps_times, interferes):
+    # a ring (every section alike) with its teeth uniformly thickened until the least clearance is
+    # eps_times·ε below zero
+    tol = sections(PAPER, model="none", n_sections=3, n_psi=12).clear_mm
+    slope = 0.5 * PAPER.m * math.cos(math.radians(PAPER.tooth.profile_angle_deg))  # −dj/dΔs of a flank offset
+    lo, hi = 0.0, 4 * eps_times * tol / slope
+    for _ in range(30):  # bisect the thickening that gives j_min = −eps_times·ε
+        mid = 0.5 * (lo + hi)
+        j = sections(PAPER, model="none", n_sections=3, n_psi=12, modification=Modification((mid,))).j_min[0]
+        lo, hi = (mid, hi) if j > -eps_times * tol else (lo, mid)
+    s = sections(PAPER, model="none", n_sections=3, n_psi=12, modification=Modification((0.5 * (lo + hi),)))
+    assert s.j_min[0] == pytest.approx(-eps_times * tol, rel=0.05)
+    assert s.any_interference == interferes
 
 
 def test_a_smooth_relief_keeps_every_section_clear():
@@ -158,7 +232,8 @@ def test_section_designs_keep_the_neutral_curve_when_the_addendum_changes():
 @pytest.mark.parametrize(
     "kw, needle",
     [({"thickness": "abc"}, "thickness"), ({"relief": float("nan")}, "relief"),
-     ({"table": ((0.1, 0.0), (0.0, 0.0))}, "table")],
+     ({"table": ((0.1, 0.0), (0.0, 0.0))}, "table"), ({"table": 5}, "table"), ({"table": "ab"}, "table"),
+     ({"table": ((0.1, 0.0, 1.0),)}, "table"), ({"addendum_relief": "x"}, "addendum_relief")],
 )  # fmt: skip
 def test_bad_modifications_are_refused(kw, needle):
     with pytest.raises(ParameterError) as e:
@@ -169,18 +244,43 @@ def test_bad_modifications_are_refused(kw, needle):
 # --- the 3-D check -----------------------------------------------------------------------------------
 
 
+def _thickened_open_end(mod: Modification, ds: float) -> Modification:
+    rows = list(mod.table)
+    rows[-1] = (rows[-1][0], rows[-1][1] + ds)
+    return Modification(mod.thickness, mod.addendum, mod.relief, tuple(rows), mod.addendum_relief)
+
+
 @pytest.mark.slow
 def test_the_3d_check_agrees_with_the_sections():
+    """The unmodified cup, the modified one, and the modified one made too thick at the open end
+    only (a wedge of interference at one end of the face, from ~0.2 to ~4 µm): the 3-D overlap's
+    depth is the sections' least clearance within the stated bound, and so is the verdict."""
     from swgcad.check.cup3d import check_cup_3d
 
-    n = 4
-    for mod in (None, compensate(PAPER, n_sections=11, shape="sections")):
-        r = check_cup_3d(PAPER, modification=mod, n_psi=n, n_mesh=11)
-        s = sections(PAPER, n_sections=11, modification=mod, n_psi=n, n_grid=721)
+    n = 2
+    mod = compensate(PAPER, n_sections=11, shape="sections")
+    cases = [None, mod] + [_thickened_open_end(mod, ds) for ds in (0.0015, 0.005, 0.03)]
+    for case in cases:
+        r = check_cup_3d(PAPER, modification=case, n_psi=n, n_mesh=11)
+        s = sections(PAPER, n_sections=11, modification=case, n_psi=n, n_grid=721)
         c = s.J.min(axis=0)  # the least clearance over the sections at each WG angle
         bound = r.agreement_bound_mm
-        assert np.all(r.interferes[c < -bound]) and not np.any(r.interferes[c > bound]), (c, r.interferes)
-        assert r.any_interference == (mod is None)
+        assert np.all(r.interferes[c < -bound]) and not np.any(r.interferes[c > bound]), (c, r.depth)
+        deep = c < 0
+        assert np.all(np.abs(r.depth[deep] + c[deep]) <= bound), (c, r.depth)
+        assert np.all(r.depth[~deep] <= bound)
+    assert check_cup_3d(PAPER, modification=cases[3], n_psi=1, n_mesh=11).any_interference
+
+
+@pytest.mark.slow
+def test_the_3d_prefilter_skips_no_tooth_that_touches():
+    from swgcad.check.cup3d import check_cup_3d
+
+    mod = _thickened_open_end(compensate(PAPER, n_sections=11, shape="sections"), 0.005)
+    a = check_cup_3d(PAPER, modification=mod, n_psi=2, n_mesh=11)
+    b = check_cup_3d(PAPER, modification=mod, n_psi=2, n_mesh=11, prefilter=False)
+    assert a.teeth == b.teeth and np.array_equal(a.depth, b.depth)
+    assert b.settings["teeth_intersected"] >= a.settings["teeth_intersected"]
 
 
 @pytest.mark.slow
@@ -221,6 +321,16 @@ def test_cup_command_writes_the_report_and_exits_0_when_modified(tmp_path, capsy
         assert (tmp_path / f).stat().st_size > 0
 
 
+@pytest.mark.slow
+def test_the_3d_check_uses_the_cs_of_the_design_section(tmp_path, capsys):
+    code = _run(["cup", "--preset", "paper-optimized", "--sections", "5", "--n-psi", "24", "--design-at", "0.5",
+                 "--check-3d", "2", "--out", str(tmp_path)])  # fmt: skip
+    assert code == 0, capsys.readouterr().out
+    data = json.loads((tmp_path / "cup.json").read_text())
+    assert data["check_3d"]["verdict"] == "clear"
+    assert "z = 42.773 mm" in (tmp_path / "cup.md").read_text()
+
+
 def test_cup_command_exits_3_for_the_unmodified_cup(tmp_path, capsys):
     code = _run(["cup", "--preset", "paper-optimized", "--sections", "3", "--n-psi", "12", "--compensate", "none",
                  "--out", str(tmp_path)])  # fmt: skip
@@ -230,7 +340,7 @@ def test_cup_command_exits_3_for_the_unmodified_cup(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv, needle",
     [(["--cup", "length_factor=0.1"], "length"), (["--cup", "wg_position=2"], "wg_position"),
-     (["--cup", "nonsense"], "--cup"), (["--sections", "0"], "--sections"), (["--coning", "cubic"], "--coning"),
+     (["--cup", "nonsense"], "--cup"), (["--sections", "2"], "--sections"), (["--coning", "cubic"], "--coning"),
      (["--formats", "iges"], "--formats"), (["--design-at", "nan"], "--design-at")],
 )  # fmt: skip
 def test_bad_cup_input_exits_2_with_one_line(argv, needle, tmp_path, capsys):
@@ -257,7 +367,9 @@ def test_the_lofted_solid_is_exact_at_its_sections_and_reads_back(tmp_path):
     files = write_coned_fs(PAPER, con, mod, tmp_path, ("step", "stl"), n_loft=3)
     info = json.loads((tmp_path / "flexspline_coned.json").read_text())
     assert info["deviation"]["at_loft_sections_mm"] < 1e-9
-    assert info["deviation"]["between_sections_mm"] < 5e-3  # measured, and stated in the README
+    # lofted at the modification's own rows: within SPEC §9's 0.5 µm between them (measured)
+    assert info["deviation"]["between_sections_mm"] < 5e-4 and info["deviation"]["within_limit"]
+    assert (tmp_path / "circular_spline.step").stat().st_size > 0
     rd = STEPControl_Reader()
     assert rd.ReadFile(str(tmp_path / "flexspline_coned.step")) == 1 and rd.TransferRoots() >= 1
     props = GProp_GProps()

@@ -37,6 +37,7 @@ from ..tolerances import tolerances
 from .backlash import backlash, check_count
 
 THICKNESS_SHAPES = ("relief", "crowning", "taper", "sections")
+ADDENDUM_MODES = ("rear", "hold", "none")
 
 __all__ = [
     "THICKNESS_SHAPES",
@@ -58,11 +59,22 @@ class Modification:
     addendum: tuple[float, ...] = ()
     relief: float = 0.0  # Δ(pitch thickness) += relief·|ζ|: end relief at both ends (negative thins)
     table: tuple[tuple[float, float], ...] = ()  # (ζ, Δ thickness) per section, linear between
+    addendum_relief: float = 0.0  # Δ(addendum) += addendum_relief·|ζ|
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "relief", real_number(self.relief, "modification.relief", -1.0, 1.0))
+        object.__setattr__(
+            self, "addendum_relief", real_number(self.addendum_relief, "modification.addendum_relief", -1.0, 1.0)
+        )
+        tab = self.table
+        if (
+            isinstance(tab, (str, bytes))
+            or not isinstance(tab, Sequence)
+            or any(isinstance(r, (str, bytes)) or not isinstance(r, Sequence) or len(r) != 2 for r in tab)
+        ):
+            raise ParameterError("modification.table", tab, "a sequence of (ζ, Δ thickness) pairs")
         rows = tuple((real_number(a, "modification.table ζ", -1.0, 1.0), real_number(b, "modification.table Δs", -1.0, 1.0))
-                     for a, b in self.table)  # fmt: skip
+                     for a, b in tab)  # fmt: skip
         if any(b[0] <= a[0] for a, b in zip(rows, rows[1:])):
             raise ParameterError("modification.table", self.table, "(ζ, Δs) rows with ζ increasing")
         object.__setattr__(self, "table", rows)
@@ -85,25 +97,28 @@ class Modification:
         return out
 
     def d_addendum(self, zeta: Any) -> NDArray[np.float64]:
-        return self._poly(self.addendum, np.asarray(zeta, dtype=float))
+        zeta = np.asarray(zeta, dtype=float)
+        return self._poly(self.addendum, zeta) + self.addendum_relief * np.abs(zeta)
 
     @property
     def is_zero(self) -> bool:
-        return not any(self.thickness) and not any(self.addendum) and not self.relief and not self.table
+        return (not any(self.thickness) and not any(self.addendum) and not self.relief and not self.table
+                and not self.addendum_relief)  # fmt: skip
 
     def as_dict(self) -> dict[str, Any]:
         return {"thickness_coeffs_m": list(self.thickness), "end_relief_m": self.relief,
-                "addendum_coeffs_m": list(self.addendum),
+                "addendum_coeffs_m": list(self.addendum), "addendum_relief_m": self.addendum_relief,
                 "table_zeta_dthickness_m": [list(r) for r in self.table],
-                "form": "d_thickness = poly(thickness, zeta) + end_relief*|zeta|; d_addendum = poly(addendum, zeta)",
+                "form": "d_thickness = poly(thickness, zeta) + end_relief*|zeta| + table(zeta); "
+                        "d_addendum = poly(addendum, zeta) + addendum_relief*|zeta|",
                 "variable": "zeta = (z - z_wg)/b, toward the open end"}  # fmt: skip
 
 
 def section_positions(con: Coning, n_sections: int) -> NDArray[np.float64]:
     """``n_sections`` axial positions from the rear of the face to the open end, mm."""
-    n = check_count("n_sections", n_sections, 1, 201)
+    n = check_count("n_sections", n_sections, 3, 201)  # the rear, the open end and between
     cg = con.cup
-    return np.array([cg.z_wg]) if n == 1 else np.linspace(cg.z_rear, cg.z_open, n)
+    return np.linspace(cg.z_rear, cg.z_open, n)
 
 
 def section_designs(design: Design, con: Coning, z: NDArray[np.float64],
@@ -151,18 +166,22 @@ class SectionAnalysis:
     clear_mm: float
     contact_mm: float
     settings: dict[str, Any] = field(default_factory=dict)
+    between: tuple[float, float] = (math.inf, math.nan)  # refined minimum between sections (j, z), mm
 
     def __post_init__(self) -> None:
         freeze(self)
 
     @property
     def any_interference(self) -> bool:
-        return bool(self.interferes.any())
+        return bool(self.interferes.any()) or self.between[0] < -self.clear_mm
 
     @property
     def worst(self) -> tuple[float, float]:
-        """(smallest clearance over the face, mm; its section z, mm)."""
+        """(smallest clearance over the face, mm; where, z mm): the sections', or the refined
+        minimum between them where it is lower."""
         k = int(np.argmin(self.j_min))
+        if self.between[0] < self.j_min[k]:
+            return float(self.between[0]), float(self.between[1])
         return float(self.j_min[k]), float(self.z[k])
 
     def verdict(self) -> str:
@@ -204,10 +223,14 @@ class SectionAnalysis:
 
 
 def _coning_of(design: Design, cup: Any, model: str | Coning) -> Coning:
-    return model if isinstance(model, Coning) else coning(design, cup, model=model)
+    if isinstance(model, Coning):
+        if cup is not None:
+            raise ParameterError("cup", cup, "None when model is a Coning (it carries its cup)")
+        return model
+    return coning(design, cup, model=model)
 
 
-def _cs_at(design: Design, con: Coning, design_at: float | None) -> tuple[CsCurve, float]:
+def cs_at(design: Design, con: Coning, design_at: float | None) -> tuple[CsCurve, float]:
     """The one CS: designed at ζ = ``design_at`` (None: the WG plane, the design's own CS)."""
     if design_at is None:
         return cs_curve(design), con.cup.z_wg
@@ -229,25 +252,30 @@ def _rows(designs: list[Design], cs: CsCurve, n_psi: int, n_grid: int) -> list[t
 
 def sections(design: Design, cup: Any = None, *, model: str | Coning = "linear", n_sections: int = 11,
              modification: Modification | None = None, cs: CsCurve | None = None, design_at: float | None = None,
-             n_psi: int = 360, n_grid: int = 181, parallel: bool = False) -> SectionAnalysis:  # fmt: skip
+             n_psi: int = 360, n_grid: int = 181, parallel: bool = False, refine: bool = True) -> SectionAnalysis:  # fmt: skip
     """Backlash at ``n_sections`` sections of the cup's face (module docstring).  ``cup``: the
     proportions (:data:`swgcad.geometry.cup.CUP_DEFAULTS`); ``model``: the coning model or a
     :class:`Coning`; ``cs``: the one CS (default designed at ``design_at``); ``parallel``: half of
-    the sections in a forked child (see :func:`swgcad._fork.can_fork`)."""
+    the sections in a forked child (see :func:`swgcad._fork.can_fork`).  ``refine``: where every
+    section is clear, search between the sections beside the lowest ones for a lower minimum
+    (a drive clear at its sections may still touch between them); its result is ``between``."""
     con = _coning_of(design, cup, model)
     mod = modification or Modification()
     if not isinstance(mod, Modification):
         raise ParameterError("modification", mod, "a swgcad Modification")
+    if cs is not None and not isinstance(cs, CsCurve):
+        raise ParameterError("cs", cs, "a swgcad CsCurve (swgcad.meshing.cs.cs_curve) or None")
     z_cs = None
     if cs is None:
-        cs, z_cs = _cs_at(design, con, design_at)
+        cs, z_cs = cs_at(design, con, design_at)
     z = section_positions(con, n_sections)
     designs = section_designs(design, con, z, mod)
     tol = tolerances(design)
     n_psi = check_count("n_psi", n_psi, 1, 100_000)
     n_grid = check_count("n_grid", n_grid, 21, 100_001)
-    if not isinstance(parallel, bool):
-        raise ParameterError("parallel", parallel, "True or False")
+    for name, flag in (("parallel", parallel), ("refine", refine)):
+        if not isinstance(flag, bool):
+            raise ParameterError(name, flag, "True or False")
     half = len(designs) // 2 if parallel and len(designs) > 1 else 0
     child = Forked(_rows, designs[:half], cs, n_psi, n_grid, parallel=True) if half else None
     mine = _rows(designs[half:], cs, n_psi, n_grid)
@@ -262,8 +290,51 @@ def sections(design: Design, cup: Any = None, *, model: str | Coning = "linear",
     settings = {**con.settings, **cs.settings, "n_sections": int(len(z)), "n_psi": n_psi, "n_grid": n_grid,
                 "cs_design_section_z_mm": z_cs, "modification": mod.as_dict(),
                 "section_model": "each section a plane drive of deflection u(z) against the one CS prism"}  # fmt: skip
+    between = (math.inf, math.nan)
+    if refine and not (jm < -tol.clear_mm).any():
+        between = _refine_between(design, con, mod, cs, z, jm, n_grid)
+        settings["refined_between_sections"] = {"j_min_um": between[0] * 1e3, "z_mm": between[1]}
     return SectionAnalysis(z, zeta, con.at(z), con.tilt(z), psi, Ja, jm, np.array(he), jm < -tol.clear_mm,
-                           Ja.min(axis=1) > tol.contact_mm, mod, tol.clear_mm, tol.contact_mm, settings)  # fmt: skip
+                           Ja.min(axis=1) > tol.contact_mm, mod, tol.clear_mm, tol.contact_mm, settings,
+                           between)  # fmt: skip
+
+
+def _refine_between(design: Design, con: Coning, mod: Modification, cs: CsCurve, z: NDArray[np.float64],
+                    jm: NDArray[np.float64], n_grid: int, n_sub: int = 4, n_basins: int = 2,
+                    n_iter: int = 6) -> tuple[float, float]:  # fmt: skip
+    """The least clearance between the sections: j_min(z) at ``n_sub`` − 1 planes inside every
+    interval, then a golden-section search about the lowest ``n_basins`` of all the planes (the
+    analogue, along the face, of the refinement over φ1)."""
+
+    def j_at(zz: float) -> float:
+        d = section_designs(design, con, np.array([zz]), mod)[0]
+        return backlash(d, cs=cs, n_psi=1, n_grid=n_grid, detail=False).j_min  # refined over φ1
+
+    fine = np.concatenate([np.linspace(z[i], z[i + 1], n_sub + 1)[:-1] for i in range(len(z) - 1)] + [z[-1:]])
+    vals = np.array([jm[i // n_sub] if i % n_sub == 0 else j_at(float(zz)) for i, zz in enumerate(fine)])
+    best = (float(np.min(vals)), float(fine[int(np.argmin(vals))]))
+    pad = np.pad(vals, 1, constant_values=np.inf)
+    score = np.where((vals <= pad[:-2]) & (vals <= pad[2:]), vals, np.inf)
+    g = (math.sqrt(5) - 1) / 2
+    for k in np.argsort(score)[:n_basins]:
+        if not np.isfinite(score[k]):
+            continue
+        a, b = float(fine[max(k - 1, 0)]), float(fine[min(k + 1, len(fine) - 1)])
+        c, d = b - g * (b - a), a + g * (b - a)
+        fc, fd = j_at(c), j_at(d)
+        for _ in range(n_iter):
+            if fc < fd:
+                b, d, fd = d, c, fc
+                c = b - g * (b - a)
+                fc = j_at(c)
+            else:
+                a, c, fc = c, d, fd
+                d = a + g * (b - a)
+                fd = j_at(d)
+        for zz, ff in ((c, fc), (d, fd)):
+            if ff < best[0]:
+                best = (ff, zz)
+    return best
 
 
 def _thickness_for_zero(design: Design, cs: CsCurve, target: float, n_grid: int, tol_mm: float) -> float:
@@ -301,41 +372,99 @@ def _thickness_for_zero(design: Design, cs: CsCurve, target: float, n_grid: int,
 
 
 def compensate(design: Design, cup: Any = None, *, model: str | Coning = "linear", n_sections: int = 11,
-               shape: str = "relief", addendum: bool = True, cs: CsCurve | None = None,
+               shape: str = "relief", addendum: str = "rear", cs: CsCurve | None = None,
                design_at: float | None = None, n_grid: int = 181) -> Modification:  # fmt: skip
     """A longitudinal modification that keeps every section of the face clear with the largest
-    h_e over the face (module docstring).  ``crowning``: the thickness a quadratic in ζ (else
-    h_e over the face (module docstring).  ``shape`` of the thickness change over ζ: ``relief``
-    (a + b·ζ + c·|ζ|: end relief, the shape the coning asks for when the CS is designed inside the
-    face), ``crowning`` (a + b·ζ + c·ζ²) or ``taper`` (a + b·ζ); ``addendum``: the addendum taper
-    holding h_e (else the addendum is kept); ``sections``: the thickness each section needs, linear
-    between the sections (exact at every section)."""
-    if shape not in THICKNESS_SHAPES:
+    h_e over the face (module docstring).  ``shape`` of the thickness change over ζ: ``sections``
+    (the thickness each section needs, linear between the sections: exact at every section),
+    ``relief`` (a + b·ζ + c·|ζ|: end relief, the shape the coning asks for when the CS is designed
+    inside the face), ``crowning`` (a + b·ζ + c·ζ²) or ``taper`` (a + b·ζ).  ``addendum``: ``rear``
+    (raise the tip where the coning lowers it, so h_e is nowhere below its design value and is
+    kept where the coning raises it: the largest h_e over the face), ``hold`` (h_e at its design
+    value on every section, the tip lowered where the coning raises it) or ``none``."""
+    if not isinstance(shape, str) or shape not in THICKNESS_SHAPES:
         raise ParameterError("shape", shape, "one of " + ", ".join(THICKNESS_SHAPES))
+    if not isinstance(addendum, str) or addendum not in ADDENDUM_MODES:
+        raise ParameterError("addendum", addendum, "one of " + ", ".join(ADDENDUM_MODES))
     con = _coning_of(design, cup, model)
     if cs is None:
-        cs, _ = _cs_at(design, con, design_at)
+        cs, _ = cs_at(design, con, design_at)
     z = section_positions(con, n_sections)
     zeta = (z - con.cup.z_wg) / con.cup.face_width
     f = con.at(z)
     m = design.gear.module_mm
     u0 = design.wave_generator.deflection_coeff * m
     add: tuple[float, ...] = ()
-    if addendum:  # Δh_a(ζ) = −(u(ζ) − u0)/m, fitted (exact when u is linear in z)
-        deg = 1 if con.model in ("linear", "none") else 2
-        add = tuple(float(c) for c in np.polynomial.polynomial.polyfit(zeta, -(f - 1) * u0 / m, deg))
-        if not any(abs(c) > 1e-12 for c in add):
+    add_abs = 0.0
+    if addendum != "none":  # Δh_a(ζ) = −(u(ζ) − u0)/m where it is to be held, fitted on 1, ζ, |ζ|
+        lift = -(f - 1) * u0 / m
+        if addendum == "rear":
+            lift = np.maximum(lift, 0.0)
+        A = np.stack([np.ones_like(zeta), zeta, np.abs(zeta)], axis=1)
+        c = np.linalg.lstsq(A, lift, rcond=None)[0]
+        c[0] -= max(0.0, float(np.max(A @ c - lift)))  # never taller than the coning asks
+        c[np.abs(c) < 1e-12] = 0.0
+        add, add_abs = (float(c[0]), float(c[1])), float(c[2])
+        if not any(add):
             add = ()
     tol = tolerances(design)
-    base_mod = Modification((), add)
+    # each plane is sized to a clearance of ε/2, not 0, so that what the interpolation between
+    # planes leaves (checked below) stays inside ε; ε/2 is well inside the contact tolerance
+    # (3e-4·m), so the sections stay in contact
+    target = 0.5 * tol.clear_mm
+    base_mod = Modification((), add, addendum_relief=add_abs)
+    if shape != "sections":  # a smooth shape is sized on the sections and the planes midway between
+        z = section_positions(con, 2 * len(z) - 1)
+        zeta = (z - con.cup.z_wg) / con.cup.face_width
     designs = section_designs(design, con, z, base_mod)
-    need = np.array([_thickness_for_zero(d, cs, 0.0, n_grid, 0.1 * tol.clear_mm) for d in designs])
+    need = np.array([_thickness_for_zero(d, cs, target, n_grid, 0.1 * tol.clear_mm) for d in designs])
     if shape == "sections":
-        return Modification((), add, 0.0, tuple((float(a), float(b)) for a, b in zip(zeta, need)))
+        # the need is linear between the rows only roughly (it has a cusp at the CS's design
+        # section): every interval is checked at 3 inner planes, and where one interferes
+        # (j_min < −ε/2) a row is added at the worst of them; the two new intervals are checked in
+        # turn, down to intervals of 1e-3·b (at most 40 rows added)
+        rows = dict(zip((float(v) for v in zeta), (float(v) for v in need)))
+
+        def j_at(ze: float) -> float:
+            mod = Modification((), add, 0.0, tuple(sorted(rows.items())), add_abs)
+            d = section_designs(design, con, np.array([con.cup.z_wg + ze * con.cup.face_width]), mod)[0]
+            return backlash(d, cs=cs, n_psi=1, n_grid=n_grid, detail=False).j_min
+
+        keys = sorted(rows)
+        todo = list(zip(keys[:-1], keys[1:]))
+        added = 0
+        while todo and added < 40:
+            a, b = todo.pop()
+            if b - a < 1e-3:
+                continue
+            inner = [a + f * (b - a) for f in (0.25, 0.5, 0.75)]
+            vals = [j_at(ze) for ze in inner]
+            k = int(np.argmin(vals))
+            if vals[k] >= -0.5 * tol.clear_mm:
+                continue
+            ze = inner[k]
+            d_w = section_designs(design, con, np.array([con.cup.z_wg + ze * con.cup.face_width]), base_mod)[0]
+            rows[ze] = _thickness_for_zero(d_w, cs, target, n_grid, 0.1 * tol.clear_mm)
+            added += 1
+            todo += [(a, ze), (ze, b)]
+        return Modification((), add, 0.0, tuple(sorted(rows.items())), add_abs)
     cols = [np.ones_like(zeta), zeta] + {"relief": [np.abs(zeta)], "crowning": [zeta**2], "taper": []}[shape]
     A = np.stack(cols[: max(1, min(len(cols), len(z)))], axis=1)
     c = np.linalg.lstsq(A, need, rcond=None)[0]
     c[0] -= max(0.0, float(np.max(A @ c - need)))  # never thicker than a section allows
-    if shape == "relief" and len(c) == 3:
-        return Modification((float(c[0]), float(c[1])), add, float(c[2]))
-    return Modification(tuple(float(v) for v in c), add)
+
+    def made(c) -> Modification:
+        if shape == "relief" and len(c) == 3:
+            return Modification((float(c[0]), float(c[1])), add, float(c[2]), addendum_relief=add_abs)
+        return Modification(tuple(float(v) for v in c), add, addendum_relief=add_abs)
+
+    # the shape is smooth and the need is not: check it with the refined section analysis and thin
+    # it uniformly until nothing on the face interferes (j_min ≥ −ε/2)
+    slope = 0.5 * m * math.cos(math.radians(design.tooth.profile_angle_deg))
+    for _ in range(6):
+        worst = sections(design, model=con, modification=made(c), cs=cs, n_sections=len(z), n_psi=1,
+                         n_grid=n_grid).worst[0]  # fmt: skip
+        if worst >= -0.5 * tol.clear_mm:
+            break
+        c[0] -= (0.5 * tol.clear_mm - worst) / slope
+    return made(c)

@@ -22,7 +22,7 @@ from ..geometry.profile import flex_tooth
 from ..params import Design
 from . import occ
 
-__all__ = ["coned_fs_solid", "loft_deviation", "write_coned_fs"]
+__all__ = ["coned_fs_solid", "loft_deviation", "loft_positions", "write_coned_fs"]
 
 
 def _wire_at(design: Design, z: float):
@@ -38,18 +38,31 @@ def _wire_at(design: Design, z: float):
     return TopoDS.Wire_s(BRepBuilderAPI_Transform(w, tr, True).Shape())
 
 
-def coned_fs_solid(design: Design, con: Coning, modification: Modification | None, n_loft: int = 5):
-    """The modified FS ring (z from 0 at the rear of the face to b at the open end): returns
-    (shape, the loft sections' z in the cup's frame)."""
+def loft_positions(con: Coning, modification: Modification | None, n_loft: int | None) -> np.ndarray:
+    """The loft planes, z mm: ``n_loft`` evenly over the face, or (None) the rows of a tabulated
+    modification, where the modification is exact, else 5."""
+    cg = con.cup
+    if n_loft is None:
+        if modification is not None and modification.table:
+            return np.array([cg.z_wg + ze * cg.face_width for ze, _ in modification.table])
+        n_loft = 5
+    if isinstance(n_loft, bool) or not isinstance(n_loft, int) or not 2 <= n_loft <= 41:
+        raise ParameterError("n_loft", n_loft, "a whole number of loft sections in [2, 41], or None")
+    return np.linspace(cg.z_rear, cg.z_open, n_loft)
+
+
+def coned_fs_solid(design: Design, con: Coning, modification: Modification | None, n_loft: int | None = None):
+    """The modified FS ring (z from 0 at the rear of the face to b at the open end) lofted at
+    :func:`loft_positions`: returns (shape, the loft sections' z in the cup's frame)."""
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
     from OCP.BRepOffsetAPI import BRepOffsetAPI_ThruSections
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
 
-    if isinstance(n_loft, bool) or not isinstance(n_loft, int) or not 2 <= n_loft <= 41:
-        raise ParameterError("n_loft", n_loft, "a whole number of loft sections in [2, 41]")
     cg = con.cup
-    z = np.linspace(cg.z_rear, cg.z_open, n_loft)
+    z = loft_positions(con, modification, n_loft)
+    if z[0] > cg.z_rear + 1e-9 or z[-1] < cg.z_open - 1e-9:
+        raise ParameterError("modification.table", "rows inside the face", "rows from the rear to the open end")
     designs = section_designs(design, con, z, modification)
     counts = {len(fs_ring_segments(d)) for d in designs}
     if len(counts) != 1:
@@ -139,15 +152,26 @@ def loft_deviation(design: Design, con: Coning, modification: Modification | Non
             "planes_mm": [float(v) for v in planes]}  # fmt: skip
 
 
+DEVIATION_LIMIT_MM = 5e-4
+"""SPEC.md §9's accuracy of a part's surface: a loft that departs further between its sections is
+reported as short of it (``within_limit`` false) and the command line says so."""
+
+
 def write_coned_fs(design: Design, con: Coning, modification: Modification | None, out: Path,
-                   formats: tuple[str, ...], n_loft: int = 5) -> list[Path]:  # fmt: skip
-    """``flexspline_coned.step`` / ``.stl`` of the modified FS ring and ``flexspline_coned.json``
-    with the loft's measured deviation."""
+                   formats: tuple[str, ...], n_loft: int | None = None, cs_design: Design | None = None) -> list[Path]:  # fmt: skip
+    """``flexspline_coned.step`` / ``.stl`` of the modified FS ring, ``flexspline_coned.json`` with
+    the loft's measured deviation, and the CS prism (``circular_spline.step`` / ``.stl``) of
+    ``cs_design`` (the design at the CS's design section; default ``design``)."""
+    import json
+
     from .._io import write_atomic, write_text_atomic
-    from .export import write_stl
+    from .export import write_part_stl, write_stl
+    from .parts import build
 
     shape, z = coned_fs_solid(design, con, modification, n_loft)
     dev = loft_deviation(design, con, modification, shape, z)
+    dev["limit_mm"] = DEVIATION_LIMIT_MM
+    dev["within_limit"] = bool(dev["between_sections_mm"] <= DEVIATION_LIMIT_MM)
     out = Path(out)
     files = []
     if "step" in formats:
@@ -155,9 +179,16 @@ def write_coned_fs(design: Design, con: Coning, modification: Modification | Non
                                   lambda t: occ.write_step_shape(shape, t, name="flexspline_coned")))  # fmt: skip
     if "stl" in formats:
         files.append(write_stl(shape, out / "flexspline_coned.stl", chord_mm=1e-3))
-    import json
-
-    info: dict[str, Any] = {"n_loft": n_loft, "loft_z_mm": [float(v) for v in z], "deviation": dev,
-                            "modification": (modification or Modification()).as_dict(), **con.settings}  # fmt: skip
+    parts = build(cs_design or design)
+    cs_shape = parts.shapes["circular_spline"]
+    if "step" in formats:
+        files.append(write_atomic(out / "circular_spline.step",
+                                  lambda t: occ.write_step_shape(cs_shape, t, name="circular_spline")))  # fmt: skip
+    if "stl" in formats:
+        write_part_stl(parts, "circular_spline", out / "circular_spline.stl")
+        files.append(out / "circular_spline.stl")
+    info: dict[str, Any] = {"n_loft": len(z), "loft_z_mm": [float(v) for v in z], "deviation": dev,
+                            "modification": (modification or Modification()).as_dict(),
+                            "circular_spline": "a prism, designed at the CS design section", **con.settings}  # fmt: skip
     files.append(write_text_atomic(out / "flexspline_coned.json", json.dumps(info, indent=2) + "\n"))
     return files

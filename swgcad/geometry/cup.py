@@ -148,7 +148,8 @@ def cup_geometry(design: Design, cup: Any = None, bore: float | None = None) -> 
     c = {**CUP_DEFAULTS, **parse_cup(cup)}
     t = design.gear.rim_mm
     b = design.gear.face_width_mm
-    bore = design.r_m - t / 2 if bore is None else float(bore)
+    rim_in = design.r_m - t / 2
+    bore = rim_in if bore is None else real_number(bore, "bore (FS bore radius, mm)", 0.0, rim_in + 1e-9, lo_open=True)
     L = c["length_factor"] * 2 * bore
     wall = c["wall_factor"] * t
     td = c["diaphragm_factor"] * wall
@@ -227,7 +228,7 @@ class Coning:
         freeze(self)
 
     def at(self, z: Any) -> NDArray[np.float64]:
-        """u(z)/u0 at the axial positions ``z`` (mm), interpolated with the element cubics."""
+        """u(z)/u0 at the axial positions ``z`` (mm), linear between the samples (8 per element)."""
         return np.interp(np.asarray(z, dtype=float), self.z, self.factor)
 
     def tilt(self, z: Any) -> NDArray[np.float64]:

@@ -117,8 +117,10 @@ def write_cup_report(out: Path, design_name: str, before, after, check3d, settin
     if check3d is not None:
         doc["check_3d"] = check3d.as_dict()
     md = [f"# Cup flexspline of {design_name}: meshing per section", ""]
-    md.append(f"Coning model: **{settings.get('coning_model')}**; the CS designed at z = "
-              f"{settings.get('cs_design_section_z_mm', 'the WG plane')} mm; {before.settings['n_sections']} sections.")  # fmt: skip
+    z_cs = settings.get("cs_design_section_z_mm", before.settings.get("cs_design_section_z_mm"))
+    where = "the WG plane" if z_cs is None else f"z = {z_cs:.3f} mm"
+    md.append(f"Coning model: **{settings.get('coning_model')}**; the CS designed at {where}; "
+              f"{before.settings['n_sections']} sections.")  # fmt: skip
     md += ["", "| z (mm) | ζ | u/u0 | tilt (mrad) | j_min unmodified (µm) | j_min modified (µm) | h_e modified (mm) |",
            "|---|---|---|---|---|---|---|"]  # fmt: skip
     for i in range(len(before.z)):
