@@ -839,6 +839,8 @@ def cmd_check(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- hob
 def cmd_cup(args: argparse.Namespace) -> int:
     """The cup flexspline in 3-D: coning, meshing per section, longitudinal modification, 3-D check."""
+    import json
+
     import numpy as np
 
     from .analysis.sections import compensate, cs_at, section_designs, sections
@@ -875,6 +877,12 @@ def cmd_cup(args: argparse.Namespace) -> int:
         cs_design = section_designs(design, con, np.array([z_cs]))[0]
         files += write_coned_fs(design, con, modification, out, args.formats, n_loft=n_loft,
                                 cs_design=cs_design)  # fmt: skip
+        dev = json.loads((out / "flexspline_coned.json").read_text())["deviation"]
+        if not dev["within_limit"]:
+            _status.done()
+            print(f"note: the lofted flexspline departs {dev['between_sections_mm'] * 1e3:.3f} µm from the exact "
+                  f"profile between its sections, more than {dev['limit_mm'] * 1e3:g} µm: give more --sections or "
+                  "--loft-sections")  # fmt: skip
     _status.done()
     settings = {**con.settings, "design": design.name, "n_sections": args.sections, "n_psi": args.n_psi,
                 "compensate": args.compensate, "addendum": args.addendum, "design_at_zeta": args.design_at,

@@ -363,8 +363,8 @@ def test_the_lofted_solid_is_exact_at_its_sections_and_reads_back(tmp_path):
     from swgcad.cad.cup3d import write_coned_fs
 
     con = coning(PAPER)
-    mod = compensate(PAPER, model=con, n_sections=3, shape="sections")
-    files = write_coned_fs(PAPER, con, mod, tmp_path, ("step", "stl"), n_loft=3)
+    mod = compensate(PAPER, model=con, n_sections=5, shape="sections")
+    files = write_coned_fs(PAPER, con, mod, tmp_path, ("step", "stl"))
     info = json.loads((tmp_path / "flexspline_coned.json").read_text())
     assert info["deviation"]["at_loft_sections_mm"] < 1e-9
     # lofted at the modification's own rows: within SPEC §9's 0.5 µm between them (measured)
