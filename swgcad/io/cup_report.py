@@ -88,7 +88,8 @@ def plot_modification(before, after, m: float, settings: dict[str, Any]):
     zz = np.linspace(after.zeta.min(), after.zeta.max(), 201)
     a1.plot(zz, mod.d_thickness(zz) * m * 1e3, color="C0", lw=1.5, label="Δ tooth thickness at the pitch line")
     a1.plot(zz, mod.d_addendum(zz) * m * 1e3, color="C1", lw=1.5, label="Δ addendum (the tip; the root is kept)")
-    a1.plot(after.zeta, mod.d_thickness(after.zeta) * m * 1e3, "o", color="C0", ms=3)
+    rows = np.array([r[0] for r in mod.table]) if mod.table else after.zeta
+    a1.plot(rows, mod.d_thickness(rows) * m * 1e3, "o", color="C0", ms=3, label="sizing planes")
     a1.set_xlabel("ζ = (z − z_wg)/b   (rear < 0 < open end)")
     a1.set_ylabel("µm")
     a1.grid(alpha=0.3)
@@ -136,9 +137,9 @@ def write_cup_report(out: Path, design_name: str, before, after, check3d, settin
         md.append(f"- modification: {after.modification.as_dict()}")
     if check3d is not None:
         md.append(f"- 3-D check (manifold3d, {len(check3d.psi)} WG angles, {check3d.settings['n_mesh']} mesh sections): "
-                  f"**{'INTERFERENCE' if check3d.any_interference else 'clear'}**, largest volume "
-                  f"{check3d.volume.max():.3g} mm³ (tolerance {check3d.volume_tol_mm3:.3g} mm³); agrees with the "
-                  f"sections outside ±{check3d.agreement_bound_mm * 1e3:.3f} µm")  # fmt: skip
+                  f"**{'INTERFERENCE' if check3d.any_interference else 'clear'}**, deepest overlap "
+                  f"{check3d.depth.max() * 1e3:.4f} µm (a tooth interferes deeper than the agreement bound, "
+                  f"{check3d.agreement_bound_mm * 1e3:.3f} µm), largest overlap volume {check3d.volume.max():.3g} mm³")  # fmt: skip
     md += ["", "## Settings", "", "```", *(f"{k} = {v}" for k, v in settings.items()), "```", ""]
     paths = [write_text_atomic(out / "cup.md", "\n".join(md)), out / "cup.json"]
     write_json(out / "cup.json", doc)
