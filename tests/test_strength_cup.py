@@ -100,3 +100,20 @@ def test_strength_with_the_cup_reports_it_and_softens_the_stiffness(tmp_path, ca
     # the cup's torsion in series: the drive winds up more at the same torque
     assert float(np.max(k(cup))) > 5 * float(np.max(k(ring)))
     assert "diaphragm" in capsys.readouterr().out
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: the size-20 class design's diaphragm rating (default cup, 4340, S_min 1.5) is 82.7 N·m "
+    "against the CSF-20-100's rated 40 N·m, 2.07x; the boss fillet's stress concentration, ratcheting and the WG "
+    "bearing are not modelled",
+)
+def test_size20_rated_torque_with_the_cup_within_a_factor_2_of_the_catalogue():
+    from swgcad.params import Design, Gear
+    from swgcad.strength.fatigue import rated_torque
+    from swgcad.strength.loadshare import CATALOGUE_CSF_20_100
+
+    d = Design(name="size20-ratio100", gear=Gear(module_mm=0.25, z_flex=200, z_circ=202, face_width_mm=8.0))
+    cs = cup_strength(d, model="shell", mat="4340")
+    T = min(cup_rated_torque(cs, "4340", 1.5, design=d)["torque_Nm"], rated_torque(d, "4340", 1.5).torque_Nm)
+    assert 0.5 <= T / CATALOGUE_CSF_20_100["rated_torque_Nm"] <= 2.0
