@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from .._fork import Forked
 from ..errors import CadBuildError, ParameterError
+from ..geometry.cup import parse_cup
 from ..geometry.frames import polar_point, rotate_cw
 from ..geometry.outline import fs_ring_segments, outline_area, sample_loop, signed_area
 from ..meshing.deformed import cam_outline_points, deformed_fs_outline
@@ -334,10 +335,7 @@ def _checked_keywords(design: Design, bore_diameter_mm, outer_diameter_mm, beari
     if cup is not None:
         if not isinstance(cup, dict):
             raise ParameterError("cup", cup, "a dict of " + ", ".join(CUP_DEFAULTS))
-        for k, v in cup.items():
-            if k not in CUP_DEFAULTS:
-                raise ParameterError(f"cup.{k}", v, "one of " + ", ".join(CUP_DEFAULTS))
-            cup_checked[k] = real_number(v, f"cup.{k}", 0.0, 100.0, lo_open=True)
+        cup_checked = parse_cup(cup)  # the one check of the proportions (the coning reads them too)
     return bolts, cup_checked
 
 
