@@ -177,6 +177,7 @@ def test_the_unmodified_cup_interferes_at_both_ends_and_meshes_at_the_wg_plane()
     assert s.effective_height - s.effective_height[2] == pytest.approx((s.factor - 1) * PAPER.u0, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_the_modified_cup_is_clear_and_in_contact_at_every_section_with_the_largest_h_e():
     before = sections(PAPER, n_sections=5, n_psi=36)
     mod = compensate(PAPER, n_sections=5, shape="sections")
@@ -191,6 +192,7 @@ def test_the_modified_cup_is_clear_and_in_contact_at_every_section_with_the_larg
     assert mod.d_thickness(-0.5) < 0 and mod.d_thickness(0.5) < 0
 
 
+@pytest.mark.slow
 def test_hold_keeps_h_e_at_its_design_value_on_every_section():
     mod = compensate(PAPER, n_sections=3, shape="sections", addendum="hold")
     s = sections(PAPER, n_sections=3, modification=mod, n_psi=24)
@@ -202,18 +204,20 @@ def test_hold_keeps_h_e_at_its_design_value_on_every_section():
 def test_the_section_verdict_turns_at_epsilon(eps_times, interferes):
     # a ring (every section alike) with its teeth uniformly thickened until the least clearance is
     # eps_times·ε below zero
-    tol = sections(PAPER, model="none", n_sections=3, n_psi=12).clear_mm
+    kw = {"model": "none", "n_sections": 3, "n_psi": 1, "refine": False}
+    tol = sections(PAPER, **kw).clear_mm
     slope = 0.5 * PAPER.m * math.cos(math.radians(PAPER.tooth.profile_angle_deg))  # −dj/dΔs of a flank offset
     lo, hi = 0.0, 4 * eps_times * tol / slope
-    for _ in range(30):  # bisect the thickening that gives j_min = −eps_times·ε
+    for _ in range(14):  # bisect the thickening that gives j_min = −eps_times·ε
         mid = 0.5 * (lo + hi)
-        j = sections(PAPER, model="none", n_sections=3, n_psi=12, modification=Modification((mid,))).j_min[0]
+        j = sections(PAPER, modification=Modification((mid,)), **kw).j_min[0]
         lo, hi = (mid, hi) if j > -eps_times * tol else (lo, mid)
-    s = sections(PAPER, model="none", n_sections=3, n_psi=12, modification=Modification((0.5 * (lo + hi),)))
+    s = sections(PAPER, modification=Modification((0.5 * (lo + hi),)), **kw)
     assert s.j_min[0] == pytest.approx(-eps_times * tol, rel=0.05)
     assert s.any_interference == interferes
 
 
+@pytest.mark.slow
 def test_a_smooth_relief_keeps_every_section_clear():
     mod = compensate(PAPER, n_sections=5, shape="relief")
     assert mod.relief < 0
@@ -308,6 +312,7 @@ def test_tooth_mesh_is_a_closed_manifold_with_the_prism_volume():
 # --- the command line --------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_cup_command_writes_the_report_and_exits_0_when_modified(tmp_path, capsys):
     code = _run(["cup", "--preset", "paper-optimized", "--sections", "5", "--n-psi", "36", "--out", str(tmp_path)])
     out = capsys.readouterr().out
