@@ -68,6 +68,46 @@ def test_two_teeth_by_hand():
     np.testing.assert_allclose(th, [2.5e-5, 5e-5, 5e-5 + 5000.0 / 5e8], rtol=1e-12)
 
 
+def test_max_load_and_its_inverse_by_hand():
+    """Tooth 1 touches, tooth 2 has a 1 µm gap (the two-teeth case above, one WG angle): the
+    largest load at a torque, and the torque that first puts a load on a tooth."""
+    arm, gap, comp = np.array([[10.0, 20.0]]), np.array([[0.0, 1e-3]]), np.array([[1e-6, 1e-6]])
+    r = ls.LoadSharing(1.0, np.zeros(1), np.zeros((1, 2)), gap, arm, comp, np.zeros((1, 2)), np.zeros(1),
+                       np.zeros(1, dtype=np.int64))  # fmt: skip
+    # below 5 N·m tooth 1 alone: F = a·θ/c = 10·(T/1e8)/1e-6 = T·1e-1 N per N·mm
+    assert r.max_load_at(2.5) == pytest.approx(250.0, rel=1e-12)
+    assert r.torque_at_max_load(250.0) == pytest.approx(2.5, rel=1e-12)
+    # above it both: θ = 5e-5 + (T − 5000)/5e8; tooth 1 carries 10θ/1e-6, tooth 2 (20θ − 1e-3)/1e-6
+    th = 5e-5 + 5000.0 / 5e8
+    assert r.max_load_at(10.0) == pytest.approx(max(10 * th, 20 * th - 1e-3) / 1e-6, rel=1e-12)
+    assert r.torque_at_max_load(r.max_load_at(10.0)) == pytest.approx(10.0, rel=1e-12)
+    assert r.torque_at_max_load(0.0) == 0.0
+    with pytest.raises(ParameterError, match="sign"):
+        r.max_load_at(-1.0)
+    with pytest.raises(ParameterError, match="load_N"):
+        r.torque_at_max_load(math.nan)
+
+
+@pytest.mark.parametrize("name", ["paper", "narrow zone"])
+def test_max_load_at_other_torques_is_a_fresh_solve_and_inverts_exactly(name):
+    """On real gaps: F_max(T) from one load sharing equals a fresh load sharing at T, and its
+    inverse returns T.  Where few teeth have zero clearance (a design of the optimizer's space)
+    F_max grows far more slowly than T: the loads at 1 N·m do not scale."""
+    from swgcad.strength.reduced_fit import sample_designs
+
+    d = PAPER if name == "paper" else sample_designs(PAPER, 1, seed=5)[0]
+    one = load_sharing(d, 1.0, n_psi=6)
+    for T in (0.4, 37.3, 500.0):
+        F = one.max_load_at(T)
+        assert F == pytest.approx(load_sharing(d, T, n_psi=6).max_load_N, rel=1e-12)
+        assert one.torque_at_max_load(F) == pytest.approx(T, rel=1e-9)
+    ratio = (one.max_load_at(300.0) / 300.0) / one.max_load_N
+    if name == "paper":  # the whole first-conjugate zone (38 teeth) at zero clearance
+        assert 0.85 < ratio < 1.0
+    else:  # 4–6 teeth at 1 N·m, 24 at 300 N·m
+        assert int(one.n_loaded.max()) <= 8 and ratio < 0.3
+
+
 def test_arm_is_the_closing_rate_of_the_wind_up():
     """a = n2·∂r2/∂φ at fixed CS, against a finite difference of the posed point."""
     kin = kinematics(PAPER)

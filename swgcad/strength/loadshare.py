@@ -278,6 +278,39 @@ class LoadSharing:
     def max_load_N(self) -> float:
         return float(self.load_N.max())
 
+    def _same_flanks(self, torque_Nm: Any) -> float:
+        T = _torque(torque_Nm)
+        if T != 0 and (T > 0) != (self.torque_Nm >= 0):
+            raise ParameterError("torque_Nm", torque_Nm, f"a torque of the sign of this load sharing's "
+                                 f"({self.torque_Nm:g} N·m): the other sign loads the other flanks")  # fmt: skip
+        return abs(T)
+
+    def max_load_at(self, torque_Nm: float) -> float:
+        """The largest tooth load over the revolution at another output torque on the same
+        flanks, N: these gaps, arms and compliances solved again (exact).  It grows more slowly
+        than the torque wherever teeth with a small clearance close as the torque grows."""
+        T = self._same_flanks(torque_Nm)
+        theta = _solve(self.gap_mm, self.arm_mm, self.compliance_mm_per_N, np.array([T * 1e3]))[:, 0]
+        return float(_loads(self.gap_mm, self.arm_mm, self.compliance_mm_per_N, theta).max())
+
+    def torque_at_max_load(self, load_N: float) -> float:
+        """The smallest output torque |T| (N·m) at which the largest tooth load over the
+        revolution reaches ``load_N``: the exact inverse of :meth:`max_load_at`.  At each WG
+        angle the tooth that reaches the load first sets the wind-up, θ_w = min_k (g_k + c_k·F)/a_k,
+        and T_w = Σ_k max(0, a_k·θ_w − g_k)·a_k/c_k; the drive's is the smallest over ψ."""
+        F = real_number(load_N, "load_N", 0.0, 1e12)
+        ok = (self.arm_mm > 0) & np.isfinite(self.gap_mm)
+        a = np.where(ok, self.arm_mm, 1.0)
+        g = np.where(ok, self.gap_mm, 0.0)
+        c = self.compliance_mm_per_N
+        theta = np.where(ok, (g + c * F) / a, np.inf).min(axis=1)  # (W,)
+        rows = np.isfinite(theta)
+        if not rows.any():
+            raise ParameterError("design", "no tooth can carry load", "a design whose loaded flanks close under torque")
+        th = theta[rows, None]
+        T_w = np.where(ok[rows], np.maximum(0.0, a[rows] * th - g[rows]) * a[rows] / c[rows], 0.0).sum(axis=1)
+        return float(T_w.min()) * 1e-3
+
     @property
     def torque_check_Nm(self) -> NDArray[np.float64]:
         """Σ F_k·a_k per WG angle, N·m (equals T)."""
@@ -289,9 +322,23 @@ class LoadSharing:
                 "theta_mean_arcsec": float(np.mean(self.theta_rad)) * 180 / math.pi * 3600, **self.settings}  # fmt: skip
 
 
+PSI_SPANS = ("revolution", "pitch")
+
+
+def wg_angles(design: Design, n_psi: int, span: str = "revolution") -> NDArray[np.float64]:
+    """``n_psi`` WG angles (rad) evenly over a revolution or over one CS pitch 2π/z2 (``span``,
+    :data:`PSI_SPANS`): ψ + 2π/z2 moves every tooth of the ring one FS pitch on (SPEC §2)."""
+    if span not in PSI_SPANS:
+        raise ParameterError("psi_span", span, "revolution or pitch")
+    n = check_count("n_psi", n_psi, 1, 100_000)
+    period = 2 * math.pi if span == "revolution" else 2 * math.pi / design.gear.z_circ
+    return np.linspace(0.0, period, n, endpoint=False)
+
+
 def load_sharing(design: Design, torque_Nm: float, compliance: float | Callable[[NDArray[np.float64]], ArrayLike] | None = None,
                  *, compliance_of: str = "phi1", n_psi: int = 36, E_MPa: float = E_STEEL_MPA, n_grid: int = 721,
-                 series_compliance_rad_per_Nm: float = 0.0, cs: CsCurve | None = None) -> LoadSharing:  # fmt: skip
+                 series_compliance_rad_per_Nm: float = 0.0, cs: CsCurve | None = None,
+                 psi_span: str = "revolution") -> LoadSharing:  # fmt: skip
     """Tooth loads, loaded teeth and wind-up of ``design`` at the output torque ``torque_Nm``.
 
     Parameters
@@ -305,25 +352,30 @@ def load_sharing(design: Design, torque_Nm: float, compliance: float | Callable[
         left flanks are read as the mirrored right flanks, so φ1 is the mirror tooth's (−φ1).
         A per-width FE curve c(s) (:func:`swgcad.strength.fe.compliance_curve`, FS and CS) enters
         as ``lambda s: (c_fs(s) + c_cs(s)) / face_width_mm`` with ``compliance_of="s"``
-    n_psi : WG angles over a revolution (≥ 1)
+    n_psi : WG angles (≥ 1), evenly spread over ``psi_span``
     E_MPa : Young's modulus for the default compliance
     n_grid : tooth positions over the engagement window the clearance is computed on
     series_compliance_rad_per_Nm : a torsional compliance in series with the teeth (the FS cup's
         torsion, the output flange, …), added to θ as T·c; 0 by default (teeth only)
     cs : the circular spline (default: the one the design's analysis settings name)
+    psi_span : "revolution" (default: ψ over 2π, for the loads against ψ) or "pitch" (ψ over one
+        CS pitch 2π/z2, after which the ring's teeth sit as before one FS pitch on: every WG
+        angle is a distinct tooth phase, which is what the largest tooth load needs — over a
+        revolution, 12 or 36 angles of a z2 = 162 drive see only two phases and the largest load
+        came out up to 4 % low)
     """
     T = _torque(torque_Nm)
     c_series = real_number(series_compliance_rad_per_Nm, "series_compliance_rad_per_Nm", 0.0, 1.0)
     n_psi = check_count("n_psi", n_psi, 1, 100_000)
     n_grid = check_count("n_grid", n_grid, 21, 100_001)
     sign = 1 if T >= 0 else -1
-    psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
+    psi = wg_angles(design, n_psi, psi_span)
     mesh = _mesh(design, psi, sign, n_grid, cs)
     comp, comp_label = _compliance(compliance, compliance_of, design, E_MPa, mesh)
     theta = _solve(mesh.gap, mesh.arm, comp, np.array([abs(T) * 1e3]))[:, 0]
     F = _loads(mesh.gap, mesh.arm, comp, theta)
     settings = {**_settings(design, mesh, comp_label, E_MPa, n_psi, n_grid, sign),
-                "series_compliance_rad_per_Nm": c_series}  # fmt: skip
+                "series_compliance_rad_per_Nm": c_series, "psi_span": psi_span}  # fmt: skip
     return LoadSharing(T, psi, mesh.phi, mesh.gap, mesh.arm, comp, F, sign * theta + T * c_series, (F > 0).sum(axis=1),
                        settings)  # fmt: skip
 

@@ -10,9 +10,15 @@ axis, compressive) to the rim bending where it carries load plus the tooth's own
 with k the FE root stress (largest principal stress on the root fillet) per N/mm of line load at
 the pitch point, F_max the largest normal tooth load over the revolution, b the face width.
 Taking σ_b,max (the major axis) for the loaded tooth is conservative: the loaded teeth sit in
-the first-conjugate zone, φ ≈ 0–45° from the major axis, where σ_b is at most that.  The loads
-grow linearly with the torque (zero-clearance engagement), so the rated torque follows by
-bisection on T.  Goodman with the material's fatigue limit.
+the first-conjugate zone, φ ≈ 0–45° from the major axis, where σ_b is at most that.  Goodman
+and first-cycle yield with the material's fatigue limit give the largest tooth load the root
+takes at S_min (bisection on F_max); the rated torque is the torque at which the load sharing
+first puts that load on a tooth (:meth:`~.loadshare.LoadSharing.torque_at_max_load`, exact).
+
+F_max is not linear in T: teeth with a small clearance close as the torque grows and take their
+share.  Where the zero-clearance zone is a few teeth wide (much of the optimizer's space), F_max
+per N·m at the rated torque is several times its value at 1 N·m; scaling the 1 N·m loads (as
+this module did before) under-rated such designs up to ~5× (tests/test_rating.py).
 """
 
 from __future__ import annotations
@@ -76,40 +82,40 @@ def tooth_root_rating(design: Design, mat: Material, torque_Nm: float, *, s_min:
     b = design.gear.face_width_mm
     bend = rim_bending(design, mat)
     S_e = endurance_limit(mat)
-    cs = None
+    from ..meshing.cs import cs_curve
 
-    def per_newton_metre() -> float:
-        nonlocal cs
-        from ..meshing.cs import cs_curve
+    # one load sharing: its gaps give the largest tooth load at any torque exactly, and back
+    ls = load_sharing(design, T, n_psi=n_psi, E_MPa=mat.E_MPa, cs=cs_curve(design), psi_span="pitch")
 
-        cs = cs_curve(design) if cs is None else cs
-        ls = load_sharing(design, 1.0, n_psi=n_psi, E_MPa=mat.E_MPa, cs=cs)
-        return ls.max_load_N  # N per N·m: the loads are linear in T here (zero-clearance engagement)
-
-    f1 = per_newton_metre()
-
-    def factors(t: float) -> tuple[float, float, float, float]:
-        F = f1 * t
+    def factors(F: float) -> tuple[float, float, float]:
         smax = bend.sigma_max_MPa + k * F / b
         cyc = stress_cycle(smax, bend.sigma_min_MPa)
         return goodman_factor(cyc.amplitude_MPa, cyc.mean_MPa, S_e, mat.ultimate_MPa), \
-            langer_factor(cyc.amplitude_MPa, cyc.mean_MPa, mat.yield_MPa), smax, F  # fmt: skip
+            langer_factor(cyc.amplitude_MPa, cyc.mean_MPa, mat.yield_MPa), smax  # fmt: skip
 
-    g, lg, smax, F = factors(T)
-    lo, hi = 0.0, t_max_Nm
+    F = ls.max_load_N
+    g, lg, smax = factors(F)
+    # the largest tooth load the root takes at S_min (the factors fall as F grows), then the
+    # torque that first puts it on a tooth
+    lo, hi = 0.0, ls.max_load_at(t_max_Nm)
     if min(factors(0.0)[:2]) < s_min:
         hi = 0.0
+    elif min(factors(hi)[:2]) >= s_min:
+        lo = hi
     else:
-        for _ in range(80):
+        for _ in range(200):
             mid = 0.5 * (lo + hi)
             if min(factors(mid)[:2]) >= s_min:
                 lo = mid
             else:
                 hi = mid
-            if hi - lo <= 1e-9 * max(hi, 1.0):
+            if hi - lo <= 1e-12 * max(hi, 1.0):
                 break
+    rated = min(ls.torque_at_max_load(lo), t_max_Nm) if lo > 0 else 0.0
     settings = {"rule": "sigma_max = sigma_b,max + k*F_max/b, sigma_min = sigma_b,min; Goodman and first-cycle yield",
                 "fe": fe.summary()["settings"], "fe_refine": refine, "load_at": "pitch point",
-                "n_psi": n_psi, "endurance_limit_MPa": S_e, "face_width_mm": b,
-                "F_max_per_Nm": f1, "rim_bending_settings": dict(bend.settings)}  # fmt: skip
-    return ToothRootRating(T, k, F, smax, bend.sigma_min_MPa, g, lg, s_min, lo, settings, fe)
+                "n_psi": n_psi, "psi_span": "pitch", "endurance_limit_MPa": S_e, "face_width_mm": b,
+                "load": "the load sharing at each torque (teeth close as it grows), inverted exactly",
+                "F_max_at_rated_N": lo, "F_max_per_Nm": lo / rated if rated > 0 else ls.max_load_at(1.0),
+                "rim_bending_settings": dict(bend.settings)}  # fmt: skip
+    return ToothRootRating(T, k, F, smax, bend.sigma_min_MPa, g, lg, s_min, rated, settings, fe)

@@ -18,10 +18,13 @@ z 160) and ν = 0.29.  Its measured errors on fresh samples are in the record of
 :data:`REDUCED_MODEL` and in the tests; outside the fit domain (:func:`in_fit_domain`) the model
 extrapolates and the rating says so.
 
-Load sharing.  F_max per N·m (the rating's largest tooth load, linear in T) has no cheap proxy
-that holds: the envelope CS's loaded zone collapses from ~55 teeth to 2–6 across the space, and the
-log-linear proxy fitted here errs by ~60 % rms; :class:`ReducedStrength` uses the load sharing itself
-by default (``load="exact"``, ~0.3 s).  The rim (Goodman, steady shear) and the root (Goodman and
+Load sharing.  The root's rated torque is the torque at which the load sharing first puts the
+largest load the root takes at S_min on a tooth (exact inverse,
+:meth:`~.loadshare.LoadSharing.torque_at_max_load`; the loads grow more slowly than the torque as
+teeth close).  The largest tooth load has no cheap proxy that holds: the envelope CS's
+zero-clearance zone collapses from ~55 teeth to 2–6 across the space, and the log-linear proxy of
+F_max per N·m at 1 N·m fitted here errs by ~60 % rms and scales linearly; :class:`ReducedStrength`
+uses the load sharing itself by default (``load="exact"``, ~0.3 s).  The rim (Goodman, steady shear) and the root (Goodman and
 first-cycle yield) ratings are closed forms of :mod:`~.fatigue` and :mod:`~.rating`.
 """
 
@@ -331,17 +334,19 @@ def reduced_max_load_per_Nm(design: Design, model: ReducedModel = REDUCED_MODEL)
     return math.exp(f[0] + sum(ci * xi for ci, xi in zip(f[1:], _variables(design)))) * 1000 / design.r_m
 
 
-def _exact_max_load_per_Nm(design: Design, mat: Material, n_psi: int) -> float:
+def _exact_load_sharing(design: Design, mat: Material, n_psi: int):
     from ..meshing.cs import cs_curve
     from .loadshare import load_sharing
 
-    return load_sharing(design, 1.0, n_psi=n_psi, E_MPa=mat.E_MPa, cs=cs_curve(design)).max_load_N
+    return load_sharing(design, 1.0, n_psi=n_psi, E_MPa=mat.E_MPa, cs=cs_curve(design), psi_span="pitch")
 
 
 @dataclass(frozen=True)
 class ReducedRating:
     """The reduced rating: rated torques of the rim and the tooth root (N·m), the lower one, and
-    the numbers behind them."""
+    the numbers behind them.  ``F_max_per_Nm``: the largest tooth load per N·m at the root's rated
+    torque (with ``load="exact"`` the secant, below its value at 1 N·m where teeth close under
+    load; with the proxy, its linear value)."""
 
     torque_Nm: float
     rim_Nm: float
@@ -388,13 +393,20 @@ def reduced_rating(design: Design, mat: Material | str = "4340", s_min: float = 
     rim = 0.0 if sm_eq < abs(sm) else math.sqrt((sm_eq * sm_eq - sm * sm) / 3) * 2 * math.pi * design.r_m**2 * t / 1000
     # root: σ_max = A + x, σ_min = B, x = k·F1·T/b; Goodman (no credit for σ_m < 0) and Langer
     k = reduced_root_stress(design, fillet_coeff, model)
-    F1 = reduced_max_load_per_Nm(design, model) if load == "proxy" else _exact_max_load_per_Nm(design, mt, n_psi)
     x1 = 2 * S_e / s - A + B  # Goodman while σ_m ≤ 0
     if x1 > -A - B:
         x1 = (2 / s - B * (1 / S_u - 1 / S_e)) / (1 / S_e + 1 / S_u) - A
     x_max = min(x1, S_y / s - A) if -B <= S_y / s else 0.0
-    root = max(x_max, 0.0) * design.gear.face_width_mm / (k * F1)
+    F_allow = max(x_max, 0.0) * design.gear.face_width_mm / k  # the largest tooth load at S_min, N
+    if load == "proxy":
+        F1 = reduced_max_load_per_Nm(design, model)
+        root = F_allow / F1
+    else:
+        ls = _exact_load_sharing(design, mt, n_psi)
+        root = ls.torque_at_max_load(F_allow) if F_allow > 0 else 0.0
+        F1 = F_allow / root if root > 0 else ls.max_load_N  # the secant at the rated torque
     settings = {"model": "swgcad.strength.reduced", "load": load, "n_psi": n_psi if load == "exact" else None,
+                "psi_span": "pitch" if load == "exact" else None,
                 "fillet_coeff": design.fillets.fs_root if fillet_coeff is None else fillet_coeff,
                 "in_fit_domain": in_fit_domain(design, fillet_coeff, model), "fit": copy.deepcopy(dict(model.record))}  # fmt: skip
     return ReducedRating(min(rim, root), rim, root, k, F1, A, B, "tooth root" if root < rim else "rim", settings)
@@ -415,14 +427,15 @@ class ReducedStrength:
         fillet that fits the tooth space — closed form; an upper bound of the automatic fillet,
         which also keeps a clearance margin to the CS) or a coefficient (× m, clamped to the
         largest that fits)
-    load : "exact" (default, the load sharing at ``n_psi``, ~0.3 s) or "proxy" (µs, large error)
+    load : "exact" (default, the load sharing at ``n_psi`` WG angles over one CS pitch, ~0.3 s) or
+        "proxy" (µs, large error)
     """
 
     mat: str = "4340"
     s_min: float = 1.5
     fillet: str | float = "fit"
     load: str = "exact"
-    n_psi: int = 4
+    n_psi: int = 12
 
     def fillet_coeff(self, design: Design) -> float | None:
         if self.fillet == "design" or (self.fillet == "fit" and design.fillets.fs_root > 0):
