@@ -25,7 +25,7 @@ def test_the_root_cycle_and_the_rated_torque():
     assert 3.0 < r.k_MPa_per_N_per_mm < 12.0  # the FE root stress per N/mm, a 0.35-module tooth
     # at the rated torque the governing factor is S_min
     T = r.rated_torque_Nm
-    F = load_sharing(D, T, n_psi=6, E_MPa=mat.E_MPa).max_load_N  # a fresh solve at the rated torque
+    F = load_sharing(D, T, n_psi=6, E_MPa=mat.E_MPa, psi_span="pitch").max_load_N  # a fresh solve there
     assert F == pytest.approx(r.settings["F_max_at_rated_N"], rel=1e-9)
     cyc = stress_cycle(bend.sigma_max_MPa + r.k_MPa_per_N_per_mm * F / b, bend.sigma_min_MPa)
     S_e = endurance_limit(mat)
@@ -49,8 +49,8 @@ def test_the_rating_follows_the_load_sharing_as_teeth_close():
     d = d.with_(**{"fillets.fs_root": largest_fs_root_fillet(d).coefficient})
     r = tooth_root_rating(d, mat, 10.0, n_psi=6)
     T = r.rated_torque_Nm
-    one = load_sharing(d, 1.0, n_psi=6, E_MPa=mat.E_MPa)
-    at_T = load_sharing(d, T, n_psi=6, E_MPa=mat.E_MPa)
+    one = load_sharing(d, 1.0, n_psi=6, E_MPa=mat.E_MPa, psi_span="pitch")
+    at_T = load_sharing(d, T, n_psi=6, E_MPa=mat.E_MPa, psi_span="pitch")
     F = r.settings["F_max_at_rated_N"]
     assert at_T.max_load_N == pytest.approx(F, rel=1e-9)
     assert at_T.n_loaded.min() > 2 * one.n_loaded.max()

@@ -469,7 +469,7 @@ def test_each_task_reports_what_the_api_computes(tmp_path):
         row["check.interferes"] is c.interferes
         and row["check.min_clearance_um"] == float(c.min_clearance_mm.min()) * 1e3
     )
-    r = reduced_rating(d, "4340", 1.5, fillet_coeff=ReducedStrength().fillet_coeff(d), load="exact", n_psi=4)
+    r = reduced_rating(d, "4340", 1.5, fillet_coeff=ReducedStrength().fillet_coeff(d), load="exact", n_psi=12)
     assert row["strength.rated_torque_Nm"] == r.torque_Nm and row["strength.root_Nm"] == r.root_Nm
     dt = d.with_(**{"analysis.flank_allowance_um": 10.0})
     mc = monte_carlo(dt, ToleranceSpec.from_iso(5, dt, extrapolate=True), n=16, seed=7, n_psi=24, n_grid=61).summary()
@@ -490,7 +490,7 @@ def test_the_fe_strength_model_rates_the_tooth_root_by_the_fe():
     row = run_job(job)
     assert row["status"] == "ok", row["error"]
     d = preset("paper-optimized").with_(name=job.name, **{"fillets.fs_root": 0.4684})
-    root = tooth_root_rating(d, material("4340"), 0.0, s_min=1.5, n_psi=4).rated_torque_Nm
+    root = tooth_root_rating(d, material("4340"), 0.0, s_min=1.5, n_psi=12).rated_torque_Nm
     assert row["strength.root_Nm"] == root and row["strength.fillet_coeff"] == 0.4684
     assert row["strength.rated_torque_Nm"] == min(root, row["strength.rim_Nm"])
 

@@ -104,7 +104,7 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "zones": {"mapping": "design"},
     "summary": {"n_psi": 90},
     "check": {"n_psi": 90},
-    "strength": {"material": "4340", "s_min": 1.5, "model": "reduced", "fillet": "fit", "n_psi": 4},
+    "strength": {"material": "4340", "s_min": 1.5, "model": "reduced", "fillet": "fit", "n_psi": 12},
     "optimize": {"seed": 0, "maxiter": 6, "popsize": 3, "weights": [0.7, 0.3], "metric": "auto"},
     "tolerance": {"grade": 5, "cs_grade": 0, "allowance_um": 10.0, "wg_eccentricity_um": 0.0,
                   "deflection_um": 0.0, "samples": 200, "seed": 0, "n_psi": 90, "n_grid": 181},
