@@ -1061,6 +1061,8 @@ def cmd_strength(args: argparse.Namespace) -> int:
         series = cupst.torsion["total"]
     _status.line("strength: load sharing and stiffness …")
     ls = load_sharing(design, args.torque if args.torque > 0 else 1e-9, n_psi=args.n_psi, E_MPa=mat.E_MPa, cs=cs)
+    # the ratings' sampling: every tooth phase (a revolution's WG angles may see only a few)
+    phases = load_sharing(design, args.torque, n_psi=12, E_MPa=mat.E_MPa, cs=cs, psi_span="pitch")
     rating = rated.torque_Nm if cup_rating is None else min(rated.torque_Nm, cup_rating["torque_Nm"])
     t_top = max(args.torque, 0.05 * rating, 1.0)
     torques = np.concatenate([-np.linspace(t_top, 0, 21)[:-1], np.linspace(0, t_top, 21)[1:]])
@@ -1087,8 +1089,10 @@ def cmd_strength(args: argparse.Namespace) -> int:
         f"life {hours}" + (f" at {args.speed_rpm:g} rpm" if args.speed_rpm else ""),
         f"rated torque of the rim (S_min {args.s_min:g}): {rated.torque_Nm:.4g} N·m — {rated.limited_by}",
         f"mass of FS + CS: {rated.mass_kg:.4g} kg" if rated.mass_kg else "mass: —",
-        f"load sharing at {args.torque:g} N·m: {int(ls.n_loaded.min())}–{int(ls.n_loaded.max())} teeth loaded, "
-        f"max tooth load {ls.max_load_N:.3f} N, wind-up {float(np.mean(ls.theta_rad)) * ARCSEC_PER_RAD:.3f} arcsec",
+        f"load sharing at {args.torque:g} N·m ({args.n_psi} WG angles over a revolution): "
+        f"{int(ls.n_loaded.min())}–{int(ls.n_loaded.max())} teeth loaded, max tooth load {ls.max_load_N:.3f} N "
+        f"({phases.max_load_N:.3f} N over the tooth phases, as rated), "
+        f"wind-up {float(np.mean(ls.theta_rad)) * ARCSEC_PER_RAD:.3f} arcsec",
         f"lost motion at ±{curve.lost_motion_torque_Nm:.3g} N·m: {curve.lost_motion_arcsec:.3f} arcsec "
         f"(max over ψ {curve.lost_motion_max_arcsec:.3f})",
     ]  # fmt: skip
@@ -1127,7 +1131,8 @@ def cmd_strength(args: argparse.Namespace) -> int:
     data = {"design": design.to_dict(), "settings": st, "lines": lines, "rim": dict(fat.settings),
             "goodman": fat.goodman, "soderberg": fat.soderberg, "langer": fat.langer,
             "rated_torque_Nm": rated.torque_Nm, "rated": dict(rated.settings), "volumes_mm3": volumes,
-            "load_sharing": ls.as_dict(), "lost_motion_arcsec": curve.lost_motion_arcsec,
+            "load_sharing": ls.as_dict(), "load_sharing_over_the_tooth_phases": phases.as_dict(),
+            "lost_motion_arcsec": curve.lost_motion_arcsec,
             "stiffness": {"torques_Nm": curve.torques_Nm, "theta_mean_rad": curve.theta_mean_rad},
             "tooth_root": None if root is None else root.as_dict(),
             "cup": None if cupst is None else {**cupst.as_dict(), "rating": cup_rating}}  # fmt: skip

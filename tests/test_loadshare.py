@@ -82,10 +82,42 @@ def test_max_load_and_its_inverse_by_hand():
     assert r.max_load_at(10.0) == pytest.approx(max(10 * th, 20 * th - 1e-3) / 1e-6, rel=1e-12)
     assert r.torque_at_max_load(r.max_load_at(10.0)) == pytest.approx(10.0, rel=1e-12)
     assert r.torque_at_max_load(0.0) == 0.0
+    # a compliance of its own for each tooth: the inverse against a bisection of the forward map
+    c2 = np.array([[1e-6, 3e-6]])
+    r2 = ls.LoadSharing(1.0, np.zeros(1), np.zeros((1, 2)), gap, arm, c2, np.zeros((1, 2)), np.zeros(1),
+                        np.zeros(1, dtype=np.int64))  # fmt: skip
+    for F in (100.0, 1500.0, 4000.0):
+        lo, hi = 0.0, 1e3
+        for _ in range(200):
+            lo, hi = (0.5 * (lo + hi), hi) if r2.max_load_at(0.5 * (lo + hi)) < F else (lo, 0.5 * (lo + hi))
+        assert r2.torque_at_max_load(F) == pytest.approx(hi, rel=1e-9)
     with pytest.raises(ParameterError, match="sign"):
         r.max_load_at(-1.0)
     with pytest.raises(ParameterError, match="load_N"):
         r.torque_at_max_load(math.nan)
+
+
+@pytest.mark.parametrize("shape", ["cosine", "elliptical"])
+@pytest.mark.parametrize("teeth", [(160, 162), (161, 163)])
+@pytest.mark.parametrize("sign", [1, -1])
+def test_the_tooth_phases_repeat_after_one_phase_period(shape, teeth, sign):
+    """ψ + phase_period puts every tooth where another one was (the rows' gaps and arms are a
+    permutation of each other); half of it does not: the span "pitch" samples distinct phases."""
+    d = PAPER.with_(**{"wave_generator.shape": shape, "gear.z_flex": teeth[0], "gear.z_circ": teeth[1]})
+    p = ls.phase_period(d)
+    assert p == pytest.approx((2 * math.pi if teeth[0] % 2 == 0 else math.pi) / teeth[1])
+    m = ls._mesh(d, np.array([0.3 * p, 1.3 * p, 0.8 * p]), sign, 121, None)
+
+    def row(w):
+        order = np.lexsort((m.arm[w], m.gap[w]))
+        return m.gap[w][order], m.arm[w][order]
+
+    for a, b in zip(row(0), row(1)):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)
+    assert not np.allclose(row(0)[1], row(2)[1], rtol=1e-6)
+    np.testing.assert_allclose(ls.wg_angles(d, 4, "pitch"), np.arange(4) * p / 4)
+    with pytest.raises(ParameterError, match="psi_span"):
+        ls.wg_angles(d, 4, "turn")
 
 
 @pytest.mark.parametrize("name", ["paper", "narrow zone"])

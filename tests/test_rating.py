@@ -7,8 +7,8 @@ import pytest
 from swgcad import preset
 from swgcad.errors import ParameterError
 from swgcad.strength.fatigue import endurance_limit, goodman_factor, langer_factor, stress_cycle
-from swgcad.strength.materials import material
 from swgcad.strength.loadshare import load_sharing
+from swgcad.strength.materials import material
 from swgcad.strength.rating import tooth_root_rating
 from swgcad.strength.rim import rim_bending
 

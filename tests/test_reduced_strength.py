@@ -78,6 +78,16 @@ def test_closed_forms_equal_the_bisections():
     assert red.torque_Nm == min(red.rim_Nm, red.root_Nm) and red.limited_by == "tooth root"
 
 
+def test_a_fillet_coefficient_rates_the_filleted_tooth_with_its_own_clearance():
+    """A sharp design rated with a fillet coefficient is the filleted design: the same k and the
+    load sharing on the filleted tooth's clearance (the fillet moves the gaps by microns)."""
+    sharp = preset("paper-optimized")
+    a = reduced_rating(sharp, MAT, 1.5, fillet_coeff=0.4684, load="exact")
+    b = reduced_rating(D, MAT, 1.5, load="exact")
+    assert a.k_MPa_per_N_per_mm == b.k_MPa_per_N_per_mm
+    assert a.root_Nm == pytest.approx(b.root_Nm, rel=1e-12)
+
+
 def test_the_criterion_is_picklable_and_rates_a_sharp_design_with_the_fitting_fillet():
     import pickle
 
@@ -138,6 +148,8 @@ def test_reduced_k_within_5_percent_of_the_fe_and_the_rating_error_is_k_carried_
     for ek, et, implied, n in rows:
         assert et == pytest.approx(implied, abs=1e-6)
         assert et * ek <= 0  # a k too low rates high, and the other way round
+        # F_max grows at least like √T here (T^0.6 measured), so the error at most doubles
+        assert abs(et) <= 2 * abs(ek) + 0.005
         if n >= 20:
             assert abs(et) <= 0.05
 

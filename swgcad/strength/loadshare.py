@@ -58,7 +58,7 @@ from ..meshing.kinematics import Kinematics, kinematics
 from ..params import Design, real_number
 
 __all__ = ["E_STEEL_MPA", "ISO_E_REF_MPA", "CATALOGUE_CSF_20_100", "default_compliance", "LoadSharing",
-           "load_sharing", "StiffnessCurve", "stiffness_curve", "CatalogueStiffness", "catalogue_stiffness"]  # fmt: skip
+           "load_sharing", "wg_angles", "phase_period", "PSI_SPANS", "StiffnessCurve", "stiffness_curve", "CatalogueStiffness", "catalogue_stiffness"]  # fmt: skip
 
 E_STEEL_MPA = 205_000.0
 """Young's modulus of a quenched and tempered steel, MPa (the default ``E_MPa``)."""
@@ -245,10 +245,10 @@ def _compliance(compliance, comp_of: str, design: Design, E_MPa: float, mesh: _M
 # --------------------------------------------------------------------------- results
 @dataclass(frozen=True)
 class LoadSharing:
-    """Load sharing at one output torque over a WG revolution (module docstring).
+    """Load sharing at one output torque at W WG angles (module docstring).
 
     torque_Nm : the output torque (sign: T > 0 loads the right flanks)
-    psi : (W,) WG angles, rad
+    psi : (W,) WG angles, rad (over a revolution, or over one tooth phase period: ``settings["psi_span"]``)
     phi : (W, z1) tooth angles φ_k(ψ), rad (SPEC §2, folded into one lobe)
     gap_mm : (W, z1) unloaded clearance of the loaded flank (0 where the CS interferes; +inf
         outside the engagement window)
@@ -286,7 +286,7 @@ class LoadSharing:
         return abs(T)
 
     def max_load_at(self, torque_Nm: float) -> float:
-        """The largest tooth load over the revolution at another output torque on the same
+        """The largest tooth load over these WG angles at another output torque on the same
         flanks, N: these gaps, arms and compliances solved again (exact).  It grows more slowly
         than the torque wherever teeth with a small clearance close as the torque grows."""
         T = self._same_flanks(torque_Nm)
@@ -294,8 +294,8 @@ class LoadSharing:
         return float(_loads(self.gap_mm, self.arm_mm, self.compliance_mm_per_N, theta).max())
 
     def torque_at_max_load(self, load_N: float) -> float:
-        """The smallest output torque |T| (N·m) at which the largest tooth load over the
-        revolution reaches ``load_N``: the exact inverse of :meth:`max_load_at`.  At each WG
+        """The smallest output torque |T| (N·m) at which the largest tooth load over these WG
+        angles reaches ``load_N``: the exact inverse of :meth:`max_load_at`.  At each WG
         angle the tooth that reaches the load first sets the wind-up, θ_w = min_k (g_k + c_k·F)/a_k,
         and T_w = Σ_k max(0, a_k·θ_w − g_k)·a_k/c_k; the drive's is the smallest over ψ."""
         F = real_number(load_N, "load_N", 0.0, 1e12)
@@ -304,11 +304,9 @@ class LoadSharing:
         g = np.where(ok, self.gap_mm, 0.0)
         c = self.compliance_mm_per_N
         theta = np.where(ok, (g + c * F) / a, np.inf).min(axis=1)  # (W,)
-        rows = np.isfinite(theta)
-        if not rows.any():
+        if not np.all(np.isfinite(theta)):  # as the solve: every WG angle needs a tooth that can
             raise ParameterError("design", "no tooth can carry load", "a design whose loaded flanks close under torque")
-        th = theta[rows, None]
-        T_w = np.where(ok[rows], np.maximum(0.0, a[rows] * th - g[rows]) * a[rows] / c[rows], 0.0).sum(axis=1)
+        T_w = np.where(ok, np.maximum(0.0, a * theta[:, None] - g) * a / c, 0.0).sum(axis=1)
         return float(T_w.min()) * 1e-3
 
     @property
@@ -325,13 +323,21 @@ class LoadSharing:
 PSI_SPANS = ("revolution", "pitch")
 
 
+def phase_period(design: Design) -> float:
+    """The WG angle (rad) after which the teeth, folded onto the two lobes, sit as before: ψ + 2π/z2
+    moves every tooth one FS pitch on (SPEC §2); with an odd z1 the two lobes' teeth interleave, so
+    ψ + π/z2 already does."""
+    g = design.gear
+    return (2 * math.pi if g.z_flex % 2 == 0 else math.pi) / g.z_circ
+
+
 def wg_angles(design: Design, n_psi: int, span: str = "revolution") -> NDArray[np.float64]:
-    """``n_psi`` WG angles (rad) evenly over a revolution or over one CS pitch 2π/z2 (``span``,
-    :data:`PSI_SPANS`): ψ + 2π/z2 moves every tooth of the ring one FS pitch on (SPEC §2)."""
+    """``n_psi`` WG angles (rad) evenly over a revolution or over one tooth phase period
+    (:func:`phase_period`, ``span="pitch"``; :data:`PSI_SPANS`)."""
     if span not in PSI_SPANS:
         raise ParameterError("psi_span", span, "revolution or pitch")
     n = check_count("n_psi", n_psi, 1, 100_000)
-    period = 2 * math.pi if span == "revolution" else 2 * math.pi / design.gear.z_circ
+    period = 2 * math.pi if span == "revolution" else phase_period(design)
     return np.linspace(0.0, period, n, endpoint=False)
 
 
@@ -359,10 +365,10 @@ def load_sharing(design: Design, torque_Nm: float, compliance: float | Callable[
         torsion, the output flange, …), added to θ as T·c; 0 by default (teeth only)
     cs : the circular spline (default: the one the design's analysis settings name)
     psi_span : "revolution" (default: ψ over 2π, for the loads against ψ) or "pitch" (ψ over one
-        CS pitch 2π/z2, after which the ring's teeth sit as before one FS pitch on: every WG
-        angle is a distinct tooth phase, which is what the largest tooth load needs — over a
-        revolution, 12 or 36 angles of a z2 = 162 drive see only two phases and the largest load
-        came out up to 4 % low)
+        CS pitch 2π/z2, π/z2 for an odd z1 (:func:`phase_period`), after which the ring's teeth
+        sit as before: every WG angle is a distinct tooth phase, which is what the largest tooth
+        load needs — over a revolution, 12 or 36 angles of a z2 = 162 drive see only two phases
+        and the largest load came out up to 4 % low)
     """
     T = _torque(torque_Nm)
     c_series = real_number(series_compliance_rad_per_Nm, "series_compliance_rad_per_Nm", 0.0, 1.0)

@@ -8,7 +8,8 @@ axis, compressive) to the rim bending where it carries load plus the tooth's own
     σ_max = σ_b,max + k·F_max/b,     σ_min = σ_b,min
 
 with k the FE root stress (largest principal stress on the root fillet) per N/mm of line load at
-the pitch point, F_max the largest normal tooth load over the revolution, b the face width.
+the pitch point, F_max the largest normal tooth load over the tooth phases of a revolution
+(the WG angles of one phase period, :func:`~.loadshare.phase_period`), b the face width.
 Taking σ_b,max (the major axis) for the loaded tooth is conservative: the loaded teeth sit in
 the first-conjugate zone, φ ≈ 0–45° from the major axis, where σ_b is at most that.  Goodman
 and first-cycle yield with the material's fatigue limit give the largest tooth load the root
@@ -40,7 +41,7 @@ class ToothRootRating:
     """The tooth root at one torque and the torque it is rated for.
 
     k_MPa_per_N_per_mm : FE root stress per N/mm of line load at the pitch point
-    F_max_N : largest normal tooth load at ``torque_Nm`` over the revolution
+    F_max_N : largest normal tooth load at ``torque_Nm`` over the tooth phases of a revolution
     sigma_max_MPa, sigma_min_MPa : the root's stress cycle
     goodman, langer : safety factors at ``torque_Nm``
     rated_torque_Nm : the largest T whose Goodman (and first-cycle yield) factor ≥ ``s_min``

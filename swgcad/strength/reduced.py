@@ -334,7 +334,7 @@ def reduced_max_load_per_Nm(design: Design, model: ReducedModel = REDUCED_MODEL)
     return math.exp(f[0] + sum(ci * xi for ci, xi in zip(f[1:], _variables(design)))) * 1000 / design.r_m
 
 
-def _exact_load_sharing(design: Design, mat: Material, n_psi: int):
+def _exact_load_sharing(design: Design, mat: Material, n_psi: int) -> Any:
     from ..meshing.cs import cs_curve
     from .loadshare import load_sharing
 
@@ -402,7 +402,9 @@ def reduced_rating(design: Design, mat: Material | str = "4340", s_min: float = 
         F1 = reduced_max_load_per_Nm(design, model)
         root = F_allow / F1
     else:
-        ls = _exact_load_sharing(design, mt, n_psi)
+        # the clearance of the tooth rated: with the fillet it is rated with (one clearance)
+        rated = design if fillet_coeff is None else design.with_(**{"fillets.fs_root": float(fillet_coeff)})
+        ls = _exact_load_sharing(rated, mt, n_psi)
         root = ls.torque_at_max_load(F_allow) if F_allow > 0 else 0.0
         F1 = F_allow / root if root > 0 else ls.max_load_N  # the secant at the rated torque
     settings = {"model": "swgcad.strength.reduced", "load": load, "n_psi": n_psi if load == "exact" else None,

@@ -64,8 +64,7 @@ def reference_values(design: Design, mat: Material | str = "4340", *, n_psi: int
            "k_segment": fe.root_stress_segment, "k_by_segment": dict(fe.root_stress_by_segment),
            "features": root_features(design).as_dict(), "design": design}  # fmt: skip
     if load_sharing:
-        ls = _load_sharing(design, 1.0, n_psi=n_psi, E_MPa=mt.E_MPa, cs=cs_curve(design),
-                            psi_span="pitch")
+        ls = _load_sharing(design, 1.0, n_psi=n_psi, E_MPa=mt.E_MPa, cs=cs_curve(design), psi_span="pitch")
         out.update(F_max_per_Nm=ls.max_load_N, n_loaded_min=int(ls.n_loaded.min()),
                    n_loaded_max=int(ls.n_loaded.max()))  # fmt: skip
     return out
