@@ -29,8 +29,8 @@ from ..params import Design
 from ..tolerances import Tolerances, tolerances
 from .clearance import clearance_detail, flank_clearance, parabolic_min, point_clearance
 
-__all__ = ["flank_clearance", "engagement_window", "Backlash", "backlash", "tooth_angles", "clearance_along_flank",
-           "check_count"]  # fmt: skip
+__all__ = ["flank_clearance", "engagement_window", "Backlash", "backlash", "flank_grid", "tooth_angles",
+           "clearance_along_flank", "check_count"]  # fmt: skip
 
 
 def engagement_window(kin: Kinematics, tooth: FlexTooth, r_tip: float, n: int = 4001) -> tuple[float, float]:
@@ -165,6 +165,24 @@ def _refine_min(kin, tooth, cs, tol, phi1, j, n_iter: int = 6) -> tuple[float, f
     return float(cand[k]), float(where[k])
 
 
+def flank_grid(design: Design, cs: CsCurve, n_grid: int = 721):
+    """The right flank's clearance on the grid the backlash reads: ((lo, hi) the symmetric
+    engagement window in φ1, rad; φ (n_grid,) uniform over it, where the teeth are; φ1 there; j_R
+    mm; the arc length of its nearest FS point) — for the backlash and the load sharing."""
+    n_grid = check_count("n_grid", n_grid, 21, 100_001)
+    kin = kinematics(design)
+    tooth = flex_tooth(design)
+    lo, hi = engagement_window(kin, tooth, cs.r_tip)
+    hi = max(hi, -lo)  # a symmetric window, so the left flank reads the same grid
+    lo = -hi
+    # the grid is uniform in φ (where the teeth are), mapped once to φ1
+    phi_lo, phi_hi = (float(v) for v in kin.phi(np.array([lo, hi])))
+    phi_grid = np.linspace(phi_lo, phi_hi, n_grid)
+    phi1 = kin.phi1_of_phi(phi_grid)
+    j_r, u_r = flank_clearance(kin, tooth, cs, phi1, tolerances(design))
+    return (lo, hi), phi_grid, phi1, j_r, u_r
+
+
 def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_grid: int = 721,
              detail: bool = True) -> Backlash:  # fmt: skip
     """Backlash distribution of ``design`` against the CS its analysis settings name.
@@ -181,14 +199,8 @@ def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_g
     kin = kinematics(design)
     tooth = flex_tooth(design)
     tol = tolerances(design)
-    lo, hi = engagement_window(kin, tooth, cs.r_tip)
-    hi = max(hi, -lo)  # a symmetric window, so the left flank reads the same grid
-    lo = -hi
-    # the grid is uniform in φ (where the teeth are), mapped once to φ1
-    phi_lo, phi_hi = (float(v) for v in kin.phi(np.array([lo, hi])))
-    phi_grid = np.linspace(phi_lo, phi_hi, n_grid)
-    phi1 = kin.phi1_of_phi(phi_grid)
-    j_r, u_r = flank_clearance(kin, tooth, cs, phi1, tol)
+    (lo, hi), phi_grid, phi1, j_r, u_r = flank_grid(design, cs, n_grid)
+    phi_lo, phi_hi = float(phi_grid[0]), float(phi_grid[-1])
     j_l = j_r[::-1]  # left flank = mirror of the right at −φ1 (SPEC §2); the grid is symmetric
     j_exact, phi1_min = _refine_min(kin, tooth, cs, tol, phi1, j_r)
     worst = clearance_detail(kin, tooth, cs, phi1_min, tol).as_dict() if detail else {}

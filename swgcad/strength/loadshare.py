@@ -47,13 +47,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..analysis.backlash import backlash, check_count, tooth_angles
+from ..analysis.backlash import check_count, flank_grid, tooth_angles
 from ..analysis.outlines import FsOutline
 from ..errors import ParameterError
 from ..geometry._frozen import freeze
 from ..geometry.frames import rotate_cw
 from ..geometry.profile import flex_tooth
-from ..meshing.cs import CsCurve
+from ..meshing.cs import CsCurve, cs_curve
 from ..meshing.kinematics import Kinematics, kinematics
 from ..params import Design, real_number
 
@@ -152,21 +152,21 @@ def _arm(kin: Kinematics, phi1: NDArray[np.float64], xy: NDArray[np.float64], n1
 
 
 def _mesh(design: Design, psi: NDArray[np.float64], sign: int, n_grid: int, cs: CsCurve | None) -> _Mesh:
-    bl = backlash(design, cs=cs, n_psi=1, n_grid=n_grid, detail=False)
+    # the backlash's own grid of the one clearance (without its refined minimum, unused here)
+    _, grid_phi, grid_phi1, j_right, u_right = flank_grid(design, cs_curve(design) if cs is None else cs, n_grid)
     kin = kinematics(design)
     fs = FsOutline(flex_tooth(design))
-    grid_phi = kin.phi(bl.phi1)
     phi = tooth_angles(kin.z1, kin.z2, psi)
     # the left flank of a tooth at φ is the right flank of the mirrored tooth at −φ (SPEC §2)
     p = phi if sign > 0 else -phi
     inside = (p >= grid_phi[0]) & (p <= grid_phi[-1])
-    gap = np.where(inside, np.interp(p, grid_phi, bl.j_right), np.inf)
+    gap = np.where(inside, np.interp(p, grid_phi, j_right), np.inf)
     raw = float(gap[inside].min()) if inside.any() else math.inf
     gap = np.where(inside, np.maximum(gap, 0.0), np.inf)
     # the nearest FS point of the grid position nearest to each tooth, posed at the tooth's own φ1
     k = np.clip(np.searchsorted(grid_phi, p), 1, len(grid_phi) - 1)
     k = np.where(np.abs(grid_phi[k - 1] - p) < np.abs(grid_phi[k] - p), k - 1, k)
-    u = bl.u_right[k]
+    u = u_right[k]
     phi1 = kin.phi1_of_phi(np.where(inside, p, 0.0))
     xy = fs.points(u)
     arm = np.where(inside, _arm(kin, phi1, xy, _normals(fs, u)), 0.0)
