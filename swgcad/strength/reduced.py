@@ -23,9 +23,10 @@ largest load the root takes at S_min on a tooth (exact inverse,
 :meth:`~.loadshare.LoadSharing.torque_at_max_load`; the loads grow more slowly than the torque as
 teeth close).  The largest tooth load has no cheap proxy that holds: the envelope CS's
 zero-clearance zone collapses from ~55 teeth to 2–6 across the space, and the log-linear proxy of
-F_max per N·m at 1 N·m fitted here errs by ~60 % rms and scales linearly; :class:`ReducedStrength`
-uses the load sharing itself by default (``load="exact"``, ~0.3 s).  The rim (Goodman, steady shear) and the root (Goodman and
-first-cycle yield) ratings are closed forms of :mod:`~.fatigue` and :mod:`~.rating`.
+F_max per N·m at 1 N·m fitted here errs by ~64 % rms and scales linearly; :class:`ReducedStrength`
+uses the load sharing itself by default (``load="exact"``, ~0.4 s).  The rim (Goodman, steady
+shear) and the root (Goodman and first-cycle yield) ratings are closed forms of :mod:`~.fatigue`
+and :mod:`~.rating`.
 """
 
 from __future__ import annotations
@@ -376,8 +377,10 @@ def reduced_rating(design: Design, mat: Material | str = "4340", s_min: float = 
     """The drive's rated torque, the lower of the rim (:func:`~.fatigue.rated_torque`, Goodman,
     steady shear) and the tooth root (:func:`~.rating.tooth_root_rating`, Goodman and
     first-cycle yield), both in closed form instead of bisection; k from
-    :func:`reduced_root_stress`, F_max per N·m from :func:`reduced_max_load_per_Nm`
-    (``load="proxy"``, µs) or the load sharing itself (``load="exact"``, at ``n_psi``, ~0.3 s)."""
+    :func:`reduced_root_stress`; the root's torque from the largest tooth load it takes, by
+    :func:`reduced_max_load_per_Nm` (``load="proxy"``, linear, µs) or by the load sharing itself
+    at ``n_psi`` WG angles over one phase period, exactly inverted (``load="exact"``, ~0.4 s), on
+    the tooth with the fillet rated (``fillet_coeff``, else the design's own)."""
     from .fatigue import endurance_limit
 
     mt = material(mat)
@@ -391,7 +394,7 @@ def reduced_rating(design: Design, mat: Material | str = "4340", s_min: float = 
     sm_eq = S_u * (1 / s - sa / S_e)
     t = design.gear.rim_mm
     rim = 0.0 if sm_eq < abs(sm) else math.sqrt((sm_eq * sm_eq - sm * sm) / 3) * 2 * math.pi * design.r_m**2 * t / 1000
-    # root: σ_max = A + x, σ_min = B, x = k·F1·T/b; Goodman (no credit for σ_m < 0) and Langer
+    # root: σ_max = A + x, σ_min = B, x = k·F_max(T)/b; Goodman (no credit for σ_m < 0) and Langer
     k = reduced_root_stress(design, fillet_coeff, model)
     x1 = 2 * S_e / s - A + B  # Goodman while σ_m ≤ 0
     if x1 > -A - B:
@@ -429,7 +432,7 @@ class ReducedStrength:
         fillet that fits the tooth space — closed form; an upper bound of the automatic fillet,
         which also keeps a clearance margin to the CS) or a coefficient (× m, clamped to the
         largest that fits)
-    load : "exact" (default, the load sharing at ``n_psi`` WG angles over one CS pitch, ~0.3 s) or
+    load : "exact" (default, the load sharing at ``n_psi`` WG angles over one CS pitch, ~0.4 s) or
         "proxy" (µs, large error)
     """
 
