@@ -1091,7 +1091,8 @@ def cmd_strength(args: argparse.Namespace) -> int:
         f"mass of FS + CS: {rated.mass_kg:.4g} kg" if rated.mass_kg else "mass: —",
         f"load sharing at {args.torque:g} N·m ({args.n_psi} WG angles over a revolution): "
         f"{int(ls.n_loaded.min())}–{int(ls.n_loaded.max())} teeth loaded, max tooth load {ls.max_load_N:.3f} N "
-        f"({phases.max_load_N:.3f} N over the tooth phases, as rated), "
+        f"({phases.max_load_N:.3f} N over the tooth phases, 12 WG angles over one phase period, as the "
+        f"tooth-root rating samples it), "
         f"wind-up {float(np.mean(ls.theta_rad)) * ARCSEC_PER_RAD:.3f} arcsec",
         f"lost motion at ±{curve.lost_motion_torque_Nm:.3g} N·m: {curve.lost_motion_arcsec:.3f} arcsec "
         f"(max over ψ {curve.lost_motion_max_arcsec:.3f})",

@@ -53,3 +53,7 @@ def test_with_a_root_fillet_the_tooth_root_is_rated_by_fe(tmp_path, capsys):
     assert root["sigma_min_MPa"] < 0 < root["sigma_max_MPa"]
     assert 30 < root["rated_torque_Nm"] < data["rated_torque_Nm"]  # the root rates below the rim here
     assert (tmp_path / "tooth_stress.png").stat().st_size > 0
+    # the largest load printed "over the tooth phases" is the one the root is rated with
+    phases = data["load_sharing_over_the_tooth_phases"]
+    assert phases["psi_span"] == "pitch" and phases["max_load_N"] == pytest.approx(root["F_max_N"], rel=1e-12)
+    assert f"{phases['max_load_N']:.3f} N over the tooth phases" in out

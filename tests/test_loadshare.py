@@ -91,6 +91,12 @@ def test_max_load_and_its_inverse_by_hand():
         for _ in range(200):
             lo, hi = (0.5 * (lo + hi), hi) if r2.max_load_at(0.5 * (lo + hi)) < F else (lo, 0.5 * (lo + hi))
         assert r2.torque_at_max_load(F) == pytest.approx(hi, rel=1e-9)
+    # a WG angle where no tooth can carry load is refused, as by the solve
+    nobody = ls.LoadSharing(1.0, np.zeros(2), np.zeros((2, 2)), np.array([[0.0, 1e-3], [np.inf, np.inf]]),
+                            np.vstack([arm, arm]), np.vstack([comp, comp]), np.zeros((2, 2)), np.zeros(2),
+                            np.zeros(2, dtype=np.int64))  # fmt: skip
+    with pytest.raises(ParameterError, match="carry load"):
+        nobody.torque_at_max_load(10.0)
     with pytest.raises(ParameterError, match="sign"):
         r.max_load_at(-1.0)
     with pytest.raises(ParameterError, match="load_N"):

@@ -80,12 +80,17 @@ def test_closed_forms_equal_the_bisections():
 
 def test_a_fillet_coefficient_rates_the_filleted_tooth_with_its_own_clearance():
     """A sharp design rated with a fillet coefficient is the filleted design: the same k and the
-    load sharing on the filleted tooth's clearance (the fillet moves the gaps by microns)."""
+    load sharing on the filleted tooth's clearance (the fillet moves the gaps by nanometres here,
+    0.01 % in the rating); a coefficient below the smallest fillet is refused on both paths."""
     sharp = preset("paper-optimized")
     a = reduced_rating(sharp, MAT, 1.5, fillet_coeff=0.4684, load="exact")
     b = reduced_rating(D, MAT, 1.5, load="exact")
     assert a.k_MPa_per_N_per_mm == b.k_MPa_per_N_per_mm
     assert a.root_Nm == pytest.approx(b.root_Nm, rel=1e-12)
+    for load in ("proxy", "exact"):
+        for bad in (5e-4, math.nan, "0.4"):
+            with pytest.raises(ParameterError, match="fillets.fs_root"):
+                reduced_rating(sharp, MAT, 1.5, fillet_coeff=bad, load=load)
 
 
 def test_the_criterion_is_picklable_and_rates_a_sharp_design_with_the_fitting_fillet():

@@ -43,7 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
-from ..params import Design, real_number
+from ..params import FILLET_MIN, Design, real_number
 from .materials import Material, material
 
 __all__ = [
@@ -117,9 +117,10 @@ def _root_candidates(design: Design, fillet_coeff: float | None):
     g = design.geometry()
     m = design.m
     c = design.fillets.fs_root if fillet_coeff is None else fillet_coeff
-    if not c > 0:
-        raise ParameterError("fillets.fs_root", c, "a root fillet > 0 for the tooth-root stress (a sharp corner's "
-                             "stress is singular); use --fillets auto")  # fmt: skip
+    # one check for both load paths (the exact one builds the filleted design, which refuses less)
+    if isinstance(c, bool) or not isinstance(c, (int, float)) or not (math.isfinite(c) and c >= FILLET_MIN):
+        raise ParameterError("fillets.fs_root", c, f"a root fillet of at least {FILLET_MIN} × m for the tooth-root "
+                             "stress (a sharp corner's stress is singular); use --fillets auto")  # fmt: skip
     fit = root_fillet(g, design.r_m, design.gear.z_flex, c * m)
     if isinstance(fit, str):
         raise ParameterError("fillets.fs_root", c, fit)
@@ -432,8 +433,8 @@ class ReducedStrength:
         fillet that fits the tooth space — closed form; an upper bound of the automatic fillet,
         which also keeps a clearance margin to the CS) or a coefficient (× m, clamped to the
         largest that fits)
-    load : "exact" (default, the load sharing at ``n_psi`` WG angles over one CS pitch, ~0.4 s) or
-        "proxy" (µs, large error)
+    load : "exact" (default, the load sharing at ``n_psi`` WG angles over one tooth phase period,
+        2π/z2 or π/z2 for an odd z1, ~0.4 s) or "proxy" (µs, large error)
     """
 
     mat: str = "4340"
