@@ -5,8 +5,9 @@ function runs in this process when its result is asked for.
 
 Either way the result comes from :meth:`Forked.result`, and so does a failure, the same in both
 modes: a swgcad error keeps its message (as a ``CadBuildError``), an ``OSError`` its errno and file
-name, an interrupt stays a ``KeyboardInterrupt``, anything else is a ``CadBuildError`` naming it.  The child ignores SIGINT (the parent handles Ctrl-C and stops it)
-and dies at once on SIGTERM; :meth:`Forked.cancel` stops it, then removes the temporary files it
+name, an interrupt stays a ``KeyboardInterrupt``, anything else is a ``CadBuildError`` naming it.  The
+child ignores SIGINT (the parent handles Ctrl-C and stops it) and dies at once on SIGTERM, from
+its first instruction on (it is forked with both blocked until its handlers are set); :meth:`Forked.cancel` stops it, then removes the temporary files it
 may have left next to its ``targets`` (``write_atomic`` names them ``.<name>.*``).
 """
 
@@ -38,9 +39,16 @@ def can_fork() -> bool:
     return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
-def _child(conn, fn: Callable[..., Any], args: tuple) -> None:
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+def _child(conn, fn: Callable[..., Any], args: tuple, mask: Iterable[int]) -> None:
+    # forked with SIGINT and SIGTERM blocked (Forked.__init__): until these two lines have run,
+    # a signal waits instead of reaching the parent's Python handler, which would raise here and
+    # print a traceback from the multiprocessing bootstrap
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops us
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # at once, even inside a kernel call
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a SIGTERM that waited kills us now
     try:
         conn.send(("ok", fn(*args)))
     except BaseException as err:  # noqa: BLE001 - everything goes back to the parent, as plain data
@@ -87,14 +95,16 @@ class Forked:
         if parallel and can_fork():
             ctx = multiprocessing.get_context("fork")
             conn, child_conn = ctx.Pipe(duplex=False)
+            mask = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)  # the child unblocks them
             try:
-                proc = ctx.Process(target=_child, args=(child_conn, fn, args), daemon=True)
+                proc = ctx.Process(target=_child, args=(child_conn, fn, args, mask), daemon=True)
                 proc.start()
             except OSError:  # no fork today (EAGAIN, ENOMEM): run here instead
                 conn.close()
                 return
             finally:
                 child_conn.close()
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a signal that waited is handled now
             self._conn, self._proc = conn, proc
 
     @property
