@@ -5,10 +5,11 @@ function runs in this process when its result is asked for.
 
 Either way the result comes from :meth:`Forked.result`, and so does a failure, the same in both
 modes: a swgcad error keeps its message (as a ``CadBuildError``), an ``OSError`` its errno and file
-name, an interrupt stays a ``KeyboardInterrupt``, anything else is a ``CadBuildError`` naming it.  The
-child ignores SIGINT (the parent handles Ctrl-C and stops it) and dies at once on SIGTERM, from
-its first instruction on (it is forked with both blocked until its handlers are set); :meth:`Forked.cancel` stops it, then removes the temporary files it
-may have left next to its ``targets`` (``write_atomic`` names them ``.<name>.*``).
+name, an interrupt stays a ``KeyboardInterrupt``, anything else is a ``CadBuildError`` naming it.
+The child ignores SIGINT (the parent handles Ctrl-C and stops it) and dies at once on SIGTERM,
+from its first instruction on (it is forked with both blocked until its handlers are set);
+:meth:`Forked.cancel` stops it, then removes the temporary files it may have left next to its
+``targets`` (``write_atomic`` names them ``.<name>.*``).
 """
 
 from __future__ import annotations
