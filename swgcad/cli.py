@@ -1061,8 +1061,6 @@ def cmd_strength(args: argparse.Namespace) -> int:
         series = cupst.torsion["total"]
     _status.line("strength: load sharing and stiffness …")
     ls = load_sharing(design, args.torque if args.torque > 0 else 1e-9, n_psi=args.n_psi, E_MPa=mat.E_MPa, cs=cs)
-    # the ratings' sampling: every tooth phase (a revolution's WG angles may see only a few)
-    phases = load_sharing(design, args.torque, n_psi=12, E_MPa=mat.E_MPa, cs=cs, psi_span="pitch")
     rating = rated.torque_Nm if cup_rating is None else min(rated.torque_Nm, cup_rating["torque_Nm"])
     t_top = max(args.torque, 0.05 * rating, 1.0)
     torques = np.concatenate([-np.linspace(t_top, 0, 21)[:-1], np.linspace(0, t_top, 21)[1:]])
@@ -1074,6 +1072,13 @@ def cmd_strength(args: argparse.Namespace) -> int:
 
         _status.line("strength: FE of the tooth root …")
         root = tooth_root_rating(design, mat, args.torque, s_min=args.s_min)
+    # the ratings' sampling: every tooth phase (a revolution's WG angles may see only a few); the
+    # root rating's own load sharing where there is one
+    phases = (
+        root.load_sharing
+        if root is not None
+        else load_sharing(design, args.torque, n_psi=12, E_MPa=mat.E_MPa, cs=cs, psi_span="pitch")
+    )
     _status.done()
     st = {"design": design.name, "material": mat.name, "torque_Nm": args.torque, "speed_rpm": args.speed_rpm,
           "s_min": args.s_min, "n_psi": args.n_psi, "fs_root_fillet_mm": design.fillets.fs_root * design.m}  # fmt: skip

@@ -56,4 +56,6 @@ def test_with_a_root_fillet_the_tooth_root_is_rated_by_fe(tmp_path, capsys):
     # the largest load printed "over the tooth phases" is the one the root is rated with
     phases = data["load_sharing_over_the_tooth_phases"]
     assert phases["psi_span"] == "pitch" and phases["max_load_N"] == pytest.approx(root["F_max_N"], rel=1e-12)
+    # its angles hold the revolution's tooth phases (here phase 0 only) and more between them
+    assert phases["max_load_N"] >= data["load_sharing"]["max_load_N"]
     assert f"{phases['max_load_N']:.3f} N over the tooth phases" in out

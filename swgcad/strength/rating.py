@@ -58,6 +58,7 @@ class ToothRootRating:
     rated_torque_Nm: float
     settings: dict[str, Any] = field(default_factory=dict)
     fe: Any = field(default=None, repr=False, compare=False)  # the ToothFE at 1 N/mm (for its picture)
+    load_sharing: Any = field(default=None, repr=False, compare=False)  # at torque_Nm, over the tooth phases
 
     def as_dict(self) -> dict[str, Any]:
         return {k: getattr(self, k) for k in ("torque_Nm", "k_MPa_per_N_per_mm", "F_max_N", "sigma_max_MPa",
@@ -119,4 +120,4 @@ def tooth_root_rating(design: Design, mat: Material, torque_Nm: float, *, s_min:
                 "load": "the load sharing at each torque (teeth close as it grows), inverted exactly",
                 "F_max_at_rated_N": lo, "F_max_per_Nm": lo / rated if rated > 0 else ls.max_load_at(1.0),
                 "rim_bending_settings": dict(bend.settings)}  # fmt: skip
-    return ToothRootRating(T, k, F, smax, bend.sigma_min_MPa, g, lg, s_min, rated, settings, fe)
+    return ToothRootRating(T, k, F, smax, bend.sigma_min_MPa, g, lg, s_min, rated, settings, fe, ls)
