@@ -196,27 +196,32 @@ class RootFillet:
     root_radius: float
 
 
-def root_fillet(g: DcaGeometry, r_m: float, z: int, radius: float) -> RootFillet | str:
+def root_fillet(g: DcaGeometry, r_m: float, z: int, radius: float, *, why: bool = True) -> RootFillet | str:
     """The root fillet of ``radius`` mm on this tooth, or why it does not fit (a sentence).
 
     Its centre P is at distance ρ_f − r from the concave arc's centre O_f (inside that circle:
     the tooth space side) and R_root + r from the gear centre G (outside the root circle); of the
     two such points the one nearer the tooth (smaller angle about G).  It fits when it touches
     the concave arc between C and D (δ ≤ θ ≤ θ_D) and the root circle before the tooth-space
-    axis (angle ≤ π/z; equal is a full-round root).
+    axis (angle ≤ π/z; equal is a full-round root).  ``why=False`` returns "" in place of the
+    sentence (a bisection on the radius asks only whether it fits).
     """
     G = (0.0, -r_m)
     R_root = math.hypot(g.D[0], r_m + g.D[1])
     a, b = R_root + radius, g.rho_f - radius
     if not b > 0:
-        return f"a root fillet radius below the concave arc radius rho_f = {g.rho_f:.6g} mm"
+        return "" if not why else f"a root fillet radius below the concave arc radius rho_f = {g.rho_f:.6g} mm"
     dx, dy = g.O_f[0] - G[0], g.O_f[1] - G[1]
     dist = math.hypot(dx, dy)
     # intersection of circle(G, a) and circle(O_f, b)
     along = (a * a - b * b + dist * dist) / (2 * dist)
     h2 = a * a - along * along
     if h2 < 0:
-        return "a root fillet that touches both the concave arc and the root circle (the circles do not meet)"
+        return (
+            ""
+            if not why
+            else "a root fillet that touches both the concave arc and the root circle (the circles do not meet)"
+        )
     h = math.sqrt(h2)
     ux, uy = dx / dist, dy / dist
     cands = [(G[0] + along * ux + sgn * h * -uy, G[1] + along * uy + sgn * h * ux) for sgn in (1.0, -1.0)]
@@ -227,12 +232,12 @@ def root_fillet(g: DcaGeometry, r_m: float, z: int, radius: float) -> RootFillet
     theta = math.atan2(ny, nx)
     on_flank = (g.O_f[0] - g.rho_f * nx, g.O_f[1] - g.rho_f * ny)
     if theta < g.delta:
-        return (f"a root fillet that ends on the concave arc (theta >= delta); a radius of {radius:.6g} mm climbs "
+        return "" if not why else (f"a root fillet that ends on the concave arc (theta >= delta); a radius of {radius:.6g} mm climbs "
                 f"past the straight segment")  # fmt: skip
     if theta > g.theta_D + 1e-12:
-        return "a root fillet on the concave side of the root corner D"
+        return "" if not why else "a root fillet on the concave side of the root corner D"
     if root_angle > math.pi / z * (1 + 1e-12):
-        return (f"a root fillet that fits the tooth space: a radius of {radius:.6g} mm crosses the tooth-space axis "
+        return "" if not why else (f"a root fillet that fits the tooth space: a radius of {radius:.6g} mm crosses the tooth-space axis "
                 f"(root land angle {math.degrees(root_angle):.4g} deg > pi/z = {math.degrees(math.pi / z):.4g} deg)")  # fmt: skip
     s = g.l2 + g.rho_f * (theta - g.delta)
     return RootFillet(radius=radius, center=P, on_root=on_root, on_flank=on_flank, theta=theta, s=s,

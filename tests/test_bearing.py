@@ -60,7 +60,8 @@ def test_the_push_is_the_tooth_loads_part_along_the_neutral_curves_normal(size20
     finite differences of the FS outline at the clearance's own contact point."""
     kin = kinematics(SIZE20)
     fs = FsOutline(flex_tooth(SIZE20))
-    _, gphi, _, _, u_right = flank_grid(SIZE20, cs_curve(SIZE20), 721)
+    fg = flank_grid(SIZE20, cs_curve(SIZE20), 721)
+    gphi, u_right = fg.phi, fg.u_mm
     loaded = size20.load_N > 0
     assert loaded.sum() > 100
     w_idx, k_idx = np.nonzero(loaded)
@@ -234,3 +235,40 @@ def test_a_bearing_too_weak_for_the_spring_back_rates_zero_and_says_so(size20):
     assert "fills only 76% of the bore" in small  # 37 mm in 48.55 mm
     with pytest.raises(ParameterError, match="bearing"):
         B.wg_bearing_rating(SIZE20, size20, bearing="61806", C_N=5000.0)
+
+
+def test_the_ratings_equivalent_load_is_the_lobe_loads_cube_mean(size20):
+    """The root finding's P(T) (the teeth that can load below a cap, lobe sums by bincount) is
+    the cube mean of lobe_loads at every torque, also above the cap it started with."""
+    P = B._EquivalentLoad(SIZE20, size20)
+    assert P.of_own_loads() == pytest.approx(B._equivalent(B.lobe_loads(SIZE20, size20)), rel=1e-12)
+    P.raise_cap(30.0)
+    for T in (0.0, 1.0, 12.5, 30.0, 55.0, 400.0):
+        assert P(T) == pytest.approx(B._equivalent(B.lobe_loads(SIZE20, size20, T)), rel=1e-12)
+    assert P.capped.cap_Nm >= 400.0
+
+
+@pytest.mark.parametrize("C", [4000.0, 40_000.0, 600.0])
+def test_the_life_rating_is_a_bisection_on_the_public_life(size20, C, monkeypatch):
+    """life_rated_torque (false position on the fast P) against a plain bisection on bearing_life
+    itself: the same torque to 1e-9, and its life meets the requirement.  The Illinois step keeps
+    it to a few evaluations of P (7 measured; a wrong step factor took 27–70)."""
+    req = 7000.0
+    calls = []
+    real_call = B._EquivalentLoad.__call__
+    monkeypatch.setattr(B._EquivalentLoad, "__call__", lambda self, T: calls.append(T) or real_call(self, T))
+
+    def ok(T):
+        return B.bearing_life(SIZE20, size20, C, 2000.0, T).l10_hours >= req
+
+    lo, hi = 0.0, 1.0
+    while ok(hi):
+        lo, hi = hi, 2 * hi
+    while hi - lo > 1e-11 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    T = B.life_rated_torque(SIZE20, size20, C, 2000.0, req)
+    assert T == pytest.approx(lo, rel=2e-9)
+    assert 2 <= len(calls) <= 10
+    assert ok(T)
+    assert B.life_rated_torque(SIZE20, size20, C, 2000.0, req, rtol=1e-6) == pytest.approx(lo, rel=2e-6)

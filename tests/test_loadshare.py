@@ -297,3 +297,88 @@ def test_results_are_frozen(paper10):
         paper10.load_N[0, 0] = 1.0
     with pytest.raises(TypeError):
         paper10.settings["n_psi"] = 3  # type: ignore[index]
+
+
+# --------------------------------------------------------------------------- the shared clearance and the fast solve
+def test_a_given_grid_is_the_one_the_load_sharing_would_compute():
+    """load_sharing(grid=flank_grid(…)) is the load sharing that computes its own grid: every array
+    alike; a grid of another design, CS or size is refused."""
+    from swgcad.analysis.backlash import flank_grid
+    from swgcad.meshing.cs import cs_curve
+
+    cs = cs_curve(PAPER)
+    grid = flank_grid(PAPER, cs, 241)
+    a = load_sharing(PAPER, 10.0, n_psi=12, psi_span="pitch", cs=cs, n_grid=241)
+    b = load_sharing(PAPER, 10.0, n_psi=12, psi_span="pitch", grid=grid)
+    for name in ("gap_mm", "arm_mm", "load_N", "theta_rad", "wg_push", "lobe"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert b.settings["n_grid"] == 241
+    other = PAPER.with_(**{"tooth.addendum": 0.7})
+    for call, what in ((lambda: load_sharing(other, 10.0, grid=grid), "another design"),
+                       (lambda: load_sharing(PAPER, 10.0, grid=grid, cs=cs_curve(PAPER)), "another CS"),
+                       (lambda: load_sharing(PAPER, 10.0, grid=grid, n_grid=721), "241 positions")):  # fmt: skip
+        with pytest.raises(ParameterError, match="grid") as err:
+            call()
+        assert what in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "design", [PAPER, SIZE20, PAPER.with_(**{"analysis.mapping": "seed"})], ids=["paper", "size20", "seed"]
+)
+def test_the_teeth_phi1_from_the_grid_is_the_newton_inverse(design):
+    """The cubic Hermite interpolant of the grid's exact (φ, φ1) and slopes is within 1e-11 rad of
+    Kinematics.phi1_of_phi at the teeth (a wrong slope or end condition is off by 1e-6 or more)."""
+    from swgcad.analysis.backlash import flank_grid
+    from swgcad.meshing.cs import cs_curve
+
+    grid = flank_grid(design, cs_curve(design), 241)
+    kin = kinematics(design)
+    q = np.linspace(grid.phi[0], grid.phi[-1], 997)
+    np.testing.assert_allclose(ls._phi1_at(kin, grid, q), kin.phi1_of_phi(q), rtol=0, atol=1e-11)
+
+
+def test_the_mesh_arms_and_pushes_are_the_exact_poses():
+    """The mesh's arms (from the curve's jet and β = γ + μ by cosines) against _arm from the pose
+    itself at each tooth's exact φ1, and the push against (n·ŷ1)(−ŷ1) with ŷ1 = rotate_cw(ŷ, β)."""
+    r = load_sharing(SIZE20, 40.0, n_psi=12, psi_span="pitch", n_grid=241)
+    kin = kinematics(SIZE20)
+    w, k = np.nonzero(np.isfinite(r.gap_mm))
+    phi1 = kin.phi1_of_phi(r.phi[w, k])
+    from swgcad.analysis.backlash import flank_grid
+    from swgcad.meshing.cs import cs_curve
+
+    grid = flank_grid(SIZE20, cs_curve(SIZE20), 241)
+    idx = np.clip(np.searchsorted(grid.phi, r.phi[w, k]), 1, grid.n_grid - 1)
+    idx = np.where(np.abs(grid.phi[idx - 1] - r.phi[w, k]) < np.abs(grid.phi[idx] - r.phi[w, k]), idx - 1, idx)
+    xy, n1 = grid.outline.points(grid.u_mm[idx]), grid.outline.normals(grid.u_mm[idx])
+    np.testing.assert_allclose(r.arm_mm[w, k], ls._arm(kin, phi1, xy, n1), rtol=1e-9, atol=1e-12)
+    axis = rotate_cw(np.array([0.0, 1.0]), kin.pose(phi1)[0])
+    np.testing.assert_allclose(r.wg_push[w, k], -n1[:, 1:2] * axis, atol=1e-10)
+
+
+@pytest.mark.parametrize(
+    "design", [SIZE20, SIZE20.with_(**{"gear.z_flex": 199, "gear.z_circ": 201})], ids=["even", "odd"]
+)
+def test_the_solve_with_the_lobes_paired_is_the_full_solve(design):
+    """An even ring's two lobes carry alike, so load_sharing solves one lobe at half the torque;
+    loads_at from it equals the full rows' solve at every torque (an odd ring solves them all)."""
+    r = load_sharing(design, 40.0, n_psi=12, psi_span="pitch", n_grid=241)
+    for T in (0.0, 0.3, 7.0, 40.0, 150.0, 2000.0):
+        theta = ls._solve(r.gap_mm, r.arm_mm, r.compliance_mm_per_N, np.array([T * 1e3]))[:, 0]
+        full = ls._loads(r.gap_mm, r.arm_mm, r.compliance_mm_per_N, theta)
+        np.testing.assert_allclose(r.loads_at(T), full, rtol=1e-11, atol=1e-11)
+    np.testing.assert_allclose(r.torque_check_Nm, 40.0, rtol=1e-12)
+
+
+def test_capped_loads_are_the_loads_below_the_cap():
+    r = load_sharing(SIZE20, 40.0, n_psi=12, psi_span="pitch", n_grid=241)
+    cl = r.capped(60.0)
+    for T in (0.0, 5.0, 33.3, 60.0):
+        full = r.loads_at(T)
+        np.testing.assert_allclose(cl.loads(T), full[cl.rows, cl.cols], rtol=1e-13, atol=0)
+        rest = np.ones(full.shape, bool)
+        rest[cl.rows, cl.cols] = False
+        assert not full[rest].any()
+    assert len(cl.rows) < np.isfinite(r.gap_mm).sum()  # teeth that close above the cap are left out
+    with pytest.raises(ParameterError, match="cap"):
+        cl.loads(61.0)

@@ -42,6 +42,43 @@ def test_refusals(objective):
         pareto_front(objective, objectives=("backlash", "torque"), algorithm="moead")
 
 
+def test_the_criterion_reads_the_one_clearance_grid_the_backlash_reads(objective, monkeypatch):
+    """One flank_grid per evaluation, on strength_grid positions, for this design and its CS,
+    handed to the criterion (which would otherwise compute its own); without a criterion the
+    backlash keeps its 121 positions."""
+    import importlib
+
+    bl = importlib.import_module("swgcad.analysis.backlash")  # the package's name is the function
+    made, seen = [], []
+    real = bl.flank_grid
+    monkeypatch.setattr(bl, "flank_grid", lambda *a, **k: made.append(real(*a, **k)) or made[-1])
+
+    def criterion(design, grid=None):
+        seen.append((design, grid))
+        return 42.0
+
+    x = objective.space.x0()
+    for n in (241, 97):
+        made.clear(), seen.clear()
+        e = Objective(DesignSpace(BASE), strength=criterion, strength_grid=n).evaluate(x)
+        assert e.torque_Nm == 42.0
+        assert len(made) == 1 and len(seen) == 1 and seen[0][1] is made[0]
+        d, g = seen[0]
+        assert g.n_grid == n and g.design is d
+        assert g.checked(d, g.cs, n) is g  # the design and CS the criterion is asked about
+    made.clear()
+    Objective(DesignSpace(BASE)).evaluate(x)
+    assert [g.n_grid for g in made] == [121]
+
+
+def test_a_criterion_without_the_grid_keyword_is_refused():
+    with pytest.raises(ParameterError, match="grid"):
+        Objective(DesignSpace(BASE), strength=lambda design: 1.0)
+    for bad in (20, 0, 2.5, float("nan"), True):
+        with pytest.raises(ParameterError, match="strength_grid"):
+            Objective(DesignSpace(BASE), strength=CRIT, strength_grid=bad)
+
+
 @pytest.mark.slow
 def test_three_objective_front_is_seeded_non_dominated_and_rates_with_the_criterion(objective):
     kw = {"seed": 5, "pop_size": 8, "n_gen": 2, "objectives": ("backlash", "height", "torque")}
@@ -60,3 +97,24 @@ def test_three_objective_front_is_seeded_non_dominated_and_rates_with_the_criter
         assert T == pytest.approx(CRIT(d))
     n3 = pareto_front(objective, algorithm="nsga3", **kw)
     assert n3.settings["optimizer"] == "pymoo NSGA3" and len(n3.x) >= 1
+
+
+@pytest.mark.slow
+def test_the_loops_clearance_grid_rates_within_5_percent_of_a_converged_grid():
+    """The criterion on the loop's 241 tooth positions against 5761 (within 0.1 % of 11521 on
+    the worst design here), the exact load sharing and the WG bearing included: 4.3 % on the
+    worst of these six (its bearing rating moves as a near-zero gap is resolved), under 1 % on
+    the median."""
+    from swgcad.analysis.backlash import flank_grid
+    from swgcad.meshing.cs import cs_curve
+    from swgcad.strength.reduced_fit import sample_designs
+
+    crit = ReducedStrength()
+    errors = []
+    for d in sample_designs(BASE, 6, 2026):
+        d = d.with_(**{"analysis.n_profile": 300, "analysis.n_phi": 541})  # the loop's sampling
+        cs = cs_curve(d)
+        errors.append(crit(d, grid=flank_grid(d, cs, 241)) / crit(d, grid=flank_grid(d, cs, 5761)) - 1)
+    errors = np.abs(errors)
+    assert errors.max() <= 0.05
+    assert np.median(errors) <= 0.01

@@ -13,6 +13,7 @@ from swgcad.errors import ParameterError
 from swgcad.optimize.search import VARIABLES
 from swgcad.params import preset
 from swgcad.strength.fatigue import rated_torque
+from swgcad.strength.loadshare import load_sharing
 from swgcad.strength.materials import material
 from swgcad.strength.rating import tooth_root_rating
 from swgcad.strength.reduced import (
@@ -28,6 +29,7 @@ from swgcad.strength.reduced import (
     root_sections,
 )
 from swgcad.strength.reduced_fit import reference_values, sample_designs
+from swgcad.tolerances import tolerances
 
 D = preset("paper-optimized").with_(**{"fillets.fs_root": 0.4684})  # its automatic fillet
 MAT = material("4340")
@@ -78,19 +80,40 @@ def test_closed_forms_equal_the_bisections():
     assert red.torque_Nm == min(red.rim_Nm, red.root_Nm) and red.limited_by == "tooth root"
 
 
-def test_a_fillet_coefficient_rates_the_filleted_tooth_with_its_own_clearance():
-    """A sharp design rated with a fillet coefficient is the filleted design: the same k and the
-    load sharing on the filleted tooth's clearance (the fillet moves the gaps by nanometres here,
-    0.01 % in the rating); a coefficient below the smallest fillet is refused on both paths."""
+def test_a_fillet_coefficient_rates_the_root_with_it_and_the_contacts_on_the_tooth_as_designed():
+    """A sharp design rated with a fillet coefficient takes the filleted design's k, and its load
+    sharing reads the clearance of the tooth as designed (the one the backlash sees): the same
+    gaps as the sharp design's own load sharing.  Where the fillet does not reach the CS tip's
+    path the two clearances agree (0.012 % in the rating); a coefficient below the smallest
+    fillet is refused on both paths."""
     sharp = preset("paper-optimized")
     a = reduced_rating(sharp, MAT, 1.5, fillet_coeff=0.4684, load="exact")
     b = reduced_rating(D, MAT, 1.5, load="exact")
     assert a.k_MPa_per_N_per_mm == b.k_MPa_per_N_per_mm
-    assert a.root_Nm == pytest.approx(b.root_Nm, rel=1e-12)
+    own = load_sharing(sharp, 1.0, n_psi=12, psi_span="pitch")
+    np.testing.assert_array_equal(a.load_sharing.gap_mm, own.gap_mm)
+    assert a.root_Nm == pytest.approx(b.root_Nm, rel=2e-4)  # 1.2e-4 measured
     for load in ("proxy", "exact"):
         for bad in (5e-4, math.nan, "0.4"):
             with pytest.raises(ParameterError, match="fillets.fs_root"):
                 reduced_rating(sharp, MAT, 1.5, fillet_coeff=bad, load=load)
+
+
+def test_a_fitted_fillet_that_would_cut_into_the_cs_tip_path_is_not_loaded_as_a_contact():
+    """The criterion's "fit" fillet is the largest that fits the tooth space, an upper bound: for
+    the paper design it would cut 5 µm into the CS tip's path.  The rating takes its k, but the
+    contacts from the tooth as designed (min gap ≥ −ε), not that interference as a zero gap — which
+    put the load at the root and rated the paper design 52.0 N·m instead of 62.2."""
+    d = preset("paper-optimized")
+    crit = ReducedStrength()
+    coeff = crit.fillet_coeff(d)
+    filleted = d.with_(**{"fillets.fs_root": coeff})
+    tol_um = tolerances(d).clear_mm * 1e3
+    assert load_sharing(filleted, 1.0, n_psi=12, psi_span="pitch").settings["min_gap_um"] < -4.0
+    r = reduced_rating(d, MAT, 1.5, fillet_coeff=coeff, load="exact")
+    assert r.load_sharing.settings["min_gap_um"] > -tol_um
+    assert r.settings["contact_on"].startswith("the tooth as designed")
+    assert crit(d) == pytest.approx(62.22, abs=0.05)
 
 
 def test_the_criterion_is_picklable_and_rates_a_sharp_design_with_the_fitting_fillet():
@@ -221,9 +244,9 @@ def test_the_criterion_rates_the_drive_with_its_wg_bearing_as_swgcad_strength_do
     crit = ReducedStrength()
     coeff = crit.fillet_coeff(d)
     r = reduced_rating(d, MAT, 1.5, fillet_coeff=coeff, load="exact")
-    wg = wg_bearing_rating(d.with_(**{"fillets.fs_root": coeff}), r.load_sharing)
+    wg = wg_bearing_rating(d, r.load_sharing)
     assert wg["rated_torque_Nm"] < r.torque_Nm  # the bearing sets it for the paper design
-    assert crit(d) == pytest.approx(wg["rated_torque_Nm"], rel=1e-12)
+    assert crit(d) == pytest.approx(wg["rated_torque_Nm"], rel=1e-6)  # the criterion's rtol
     assert ReducedStrength(bearing="none")(d) == pytest.approx(r.torque_Nm, rel=1e-12)
     faster = ReducedStrength(speed_rpm=4000.0)(d)  # twice the input speed: the same life at 2^(-1/3) the load
     assert faster < crit(d) and faster == pytest.approx(2 ** (-1 / 3) * crit(d), rel=0.03)

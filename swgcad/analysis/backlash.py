@@ -14,13 +14,14 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
-from ..geometry._frozen import freeze
+from ..geometry._frozen import freeze, readonly
 from ..geometry.frames import fold_lobes
 from ..geometry.profile import FlexTooth, flex_tooth
 from ..meshing.cs import CsCurve, cs_curve
@@ -28,8 +29,9 @@ from ..meshing.kinematics import Kinematics, kinematics
 from ..params import Design
 from ..tolerances import Tolerances, tolerances
 from .clearance import clearance_detail, flank_clearance, parabolic_min, point_clearance
+from .outlines import FsOutline
 
-__all__ = ["flank_clearance", "engagement_window", "Backlash", "backlash", "flank_grid", "tooth_angles",
+__all__ = ["flank_clearance", "engagement_window", "Backlash", "backlash", "flank_grid", "FlankGrid", "tooth_angles",
            "clearance_along_flank", "check_count"]  # fmt: skip
 
 
@@ -165,10 +167,69 @@ def _refine_min(kin, tooth, cs, tol, phi1, j, n_iter: int = 6) -> tuple[float, f
     return float(cand[k]), float(where[k])
 
 
-def flank_grid(design: Design, cs: CsCurve, n_grid: int = 721):
-    """The right flank's clearance on the grid the backlash reads: ((lo, hi) the symmetric
-    engagement window in φ1, rad; φ (n_grid,) uniform over it, where the teeth are; φ1 there; j_R
-    mm; the arc length of its nearest FS point) — for the backlash and the load sharing."""
+@dataclass(frozen=True)
+class FlankGrid:
+    """The right flank's clearance on the grid the backlash and the load sharing read, for one
+    design against one CS (:func:`flank_grid`): computed once, read by both (the optimizer's
+    objective passes one to each).
+
+    window : (lo, hi) the symmetric engagement window in φ1, rad
+    phi : (n_grid,) tooth angles φ, uniform over it (where the teeth are), rad
+    phi1 : (n_grid,) φ1 there, rad
+    j_mm : (n_grid,) the one signed clearance of the right flank, mm
+    u_mm : (n_grid,) FS outline arc length of its nearest point, mm
+    design, cs : what it was computed for (the readers check them)
+    """
+
+    window: tuple[float, float]
+    phi: NDArray[np.float64]
+    phi1: NDArray[np.float64]
+    j_mm: NDArray[np.float64]
+    u_mm: NDArray[np.float64]
+    design: Design = field(repr=False)
+    cs: CsCurve = field(repr=False)
+
+    def __post_init__(self) -> None:
+        freeze(self)
+
+    @property
+    def n_grid(self) -> int:
+        return len(self.phi)
+
+    @cached_property
+    def outline(self) -> FsOutline:
+        """The FS tooth's real outline the clearance was measured on."""
+        return FsOutline(flex_tooth(self.design))
+
+    @cached_property
+    def phi1_cubic(self) -> tuple[NDArray[np.float64], ...]:
+        """(c0, c1, c2, c3) per grid interval: φ1 = c0 + c1·t + c2·t² + c3·t³ at φ = φ_i + t·h,
+        the cubic Hermite interpolant of the exact φ1 and dφ1/dφ at both ends (h the spacing)."""
+        y = self.phi1
+        m = (self.phi[1] - self.phi[0]) / kinematics(self.design).dphi(y)  # h·dφ1/dφ at the nodes
+        y0, y1, m0, m1 = y[:-1], y[1:], m[:-1], m[1:]
+        return tuple(readonly(c) for c in (y0, m0, 3 * (y1 - y0) - 2 * m0 - m1, 2 * (y0 - y1) + m0 + m1))
+
+    @cached_property
+    def nodes(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The nearest FS point of each grid position and its outward normal, (n_grid, 2) each, S1."""
+        return readonly(self.outline.points(self.u_mm)), readonly(self.outline.normals(self.u_mm))
+
+    def checked(self, design: Design, cs: CsCurve | None, n_grid: int | None = None) -> FlankGrid:
+        """This grid, if it was computed for ``design`` against ``cs`` (None: the design's own
+        CS definition) on ``n_grid`` positions (None: any); else a ParameterError saying which."""
+        if self.design != design:
+            raise ParameterError("grid", "of another design", f"a FlankGrid of this design ({design.name})")
+        if cs is not None and cs is not self.cs:
+            raise ParameterError("grid", "against another CS", "a FlankGrid computed against the cs passed")
+        if n_grid is not None and n_grid != self.n_grid:
+            raise ParameterError("grid", f"{self.n_grid} positions", f"a FlankGrid of n_grid = {n_grid}")
+        return self
+
+
+def flank_grid(design: Design, cs: CsCurve, n_grid: int = 721) -> FlankGrid:
+    """The right flank's clearance on ``n_grid`` tooth positions uniform in φ over the symmetric
+    engagement window (:class:`FlankGrid`) — for the backlash and the load sharing."""
     n_grid = check_count("n_grid", n_grid, 21, 100_001)
     kin = kinematics(design)
     tooth = flex_tooth(design)
@@ -180,11 +241,11 @@ def flank_grid(design: Design, cs: CsCurve, n_grid: int = 721):
     phi_grid = np.linspace(phi_lo, phi_hi, n_grid)
     phi1 = kin.phi1_of_phi(phi_grid)
     j_r, u_r = flank_clearance(kin, tooth, cs, phi1, tolerances(design))
-    return (lo, hi), phi_grid, phi1, j_r, u_r
+    return FlankGrid((lo, hi), phi_grid, phi1, j_r, u_r, design, cs)
 
 
 def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_grid: int = 721,
-             detail: bool = True) -> Backlash:  # fmt: skip
+             detail: bool = True, grid: FlankGrid | None = None) -> Backlash:  # fmt: skip
     """Backlash distribution of ``design`` against the CS its analysis settings name.
 
     The FS moves under ``analysis.mapping`` and the design's WG shape; the CS is
@@ -192,14 +253,18 @@ def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_g
     with ``flank_allowance_um``; or ``dca``).  ``n_psi`` WG angles over a revolution read the
     clearance j(φ1), computed on ``n_grid`` tooth positions over the engagement window.
     ``detail`` adds where the smallest clearance is attained (``worst``; the optimizer skips it).
+    ``grid``: the :func:`flank_grid` of this design against ``cs`` on ``n_grid`` positions, if
+    already computed (the optimizer's objective shares one with the load sharing).
     """
     n_psi = check_count("n_psi", n_psi, 1, 100_000)
     n_grid = check_count("n_grid", n_grid, 21, 100_001)
-    cs = cs_curve(design) if cs is None else cs
+    if cs is None:
+        cs = cs_curve(design) if grid is None else grid.cs
     kin = kinematics(design)
     tooth = flex_tooth(design)
     tol = tolerances(design)
-    (lo, hi), phi_grid, phi1, j_r, u_r = flank_grid(design, cs, n_grid)
+    fg = flank_grid(design, cs, n_grid) if grid is None else grid.checked(design, cs, n_grid)
+    (lo, hi), phi_grid, phi1, j_r, u_r = fg.window, fg.phi, fg.phi1, fg.j_mm, fg.u_mm
     phi_lo, phi_hi = float(phi_grid[0]), float(phi_grid[-1])
     j_l = j_r[::-1]  # left flank = mirror of the right at −φ1 (SPEC §2); the grid is symmetric
     j_exact, phi1_min = _refine_min(kin, tooth, cs, tol, phi1, j_r)

@@ -88,13 +88,14 @@ def fs_root_fillet_clearance(design: Design, radius_mm: float, *, cs: CsCurve | 
     return float(min(fx[0], c.min())), float(x[0])
 
 
-def _largest_fitting(design: Design) -> float:
-    """The largest root fillet radius (mm) that fits the tooth space (bisection on the fit)."""
+def _largest_fitting(design: Design, rtol: float = 1e-12) -> float:
+    """The largest root fillet radius (mm) that fits the tooth space (bisection on the fit, to
+    ``rtol`` of ρ_f: the radius resolution it is rounded down to is 1e-4·m)."""
     g = design.geometry()
     lo, hi = 0.0, g.rho_f
-    for _ in range(60):
+    while hi - lo > rtol * g.rho_f:
         mid = 0.5 * (lo + hi)
-        if isinstance(root_fillet(g, design.r_m, design.gear.z_flex, mid), str):
+        if isinstance(root_fillet(g, design.r_m, design.gear.z_flex, mid, why=False), str):
             hi = mid
         else:
             lo = mid

@@ -94,6 +94,16 @@ class FsOutline:
                        axis=-1)  # fmt: skip
         return np.where((a["kind"][k] == 0)[..., None], arc, lin)
 
+    def normals(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Outward unit normals (..., 2) in S1 at arc lengths ``u`` (the outline runs from the
+        tooth-space axis to the tooth axis with the material on its left): the central
+        difference of :meth:`points` over 1e-7 of the length, turned clockwise by 90°."""
+        h = 1e-7 * self.length
+        u = np.asarray(u, dtype=float)
+        t = self.points(np.clip(u + h, 0.0, self.length)) - self.points(np.clip(u - h, 0.0, self.length))
+        t /= np.linalg.norm(t, axis=-1, keepdims=True)
+        return np.stack([t[..., 1], -t[..., 0]], axis=-1)
+
     def samples(self, step: float) -> NDArray[np.float64]:
         """Arc lengths with every segment end included and no step above ``step``, mm."""
         out = []

@@ -8,7 +8,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-__all__ = ["FrozenDict", "readonly", "freeze"]
+__all__ = ["FrozenDict", "readonly", "freeze", "deep_frozen"]
 
 
 class FrozenDict(dict[str, Any]):
@@ -50,3 +50,15 @@ def freeze(obj: Any) -> None:
             object.__setattr__(obj, name, readonly(value))
         elif isinstance(value, Mapping) and not isinstance(value, FrozenDict):
             object.__setattr__(obj, name, FrozenDict(value))
+
+
+def deep_frozen(value: Any) -> Any:
+    """A read-only copy of nested JSON-like data: mappings become :class:`FrozenDict`, lists and
+    tuples tuples, arrays read-only copies; made once and shared (a fitted model's record)."""
+    if isinstance(value, Mapping):
+        return FrozenDict({k: deep_frozen(v) for k, v in value.items()})
+    if isinstance(value, (list, tuple)):
+        return tuple(deep_frozen(v) for v in value)
+    if isinstance(value, np.ndarray):
+        return readonly(value.copy())
+    return value

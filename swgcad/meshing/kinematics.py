@@ -126,6 +126,20 @@ class NeutralCurve:
         k = self._k()
         return -np.cos(np.multiply.outer(phi1, k)) @ (k * k * np.asarray(self.coeffs))
 
+    def jet(self, phi1: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(r, r', r'') at φ1 together, the cosines and sines taken once (as :meth:`r`,
+        :meth:`dr`, :meth:`d2r`)."""
+        phi1 = np.asarray(phi1, dtype=float)
+        if len(self.coeffs) == 2:
+            c, s = np.cos(2 * phi1), np.sin(2 * phi1)
+            a1 = self.coeffs[1]
+            return self.coeffs[0] + a1 * c, -2 * a1 * s, -4 * a1 * c
+        k = self._k()
+        arg = np.multiply.outer(phi1, k)
+        C, S = np.cos(arg), np.sin(arg)
+        a = np.asarray(self.coeffs)
+        return C @ a, -S @ (k * a), -C @ (k * k * a)
+
     def speed(self, phi1: ArrayLike) -> NDArray[np.float64]:
         """dS/dφ1 = √(r² + r'²), mm/rad."""
         return np.hypot(self.r(phi1), self.dr(phi1))
@@ -248,13 +262,20 @@ class Kinematics:
         if m == "classical":
             phi = self._classical_phi(phi1)
             return 1.0 / (1.0 - (self.u0 / self.r_m) * np.cos(2 * phi))
-        v = self.curve.speed(phi1)
+        return self.dphi_of_speed(phi1, self.curve.speed(phi1))
+
+    def dphi_of_speed(self, phi1: ArrayLike, speed: NDArray[np.float64]) -> NDArray[np.float64]:
+        """dφ/dφ1 from the neutral curve's speed √(r² + r'²) at φ1, when the caller has it (the
+        arc-length mappings are the speed over a constant; the classical one needs φ1 only)."""
+        m = self.mapping
+        if m == "classical":
+            return self.dphi(phi1)
         if m == "distributed":
-            return (math.pi / 2) * v / self.quarter_length
+            return (math.pi / 2) * speed / self.quarter_length
         if m == "seed":
-            return v / (self.r_m + self.z1 * self.l_w / (2 * math.pi))
+            return speed / (self.r_m + self.z1 * self.l_w / (2 * math.pi))
         if m == "arc-length":
-            return v / self.r_m
+            return speed / self.r_m
         raise ParameterError("Kinematics.mapping", m, "one of " + ", ".join(map(repr, MAPPINGS)))  # pragma: no cover
 
     def phi1_of_phi(self, phi: ArrayLike) -> NDArray[np.float64]:

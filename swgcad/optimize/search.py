@@ -8,11 +8,12 @@ mesh, a violated constraint) is a penalised point: never an exception, never a N
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,6 +21,9 @@ from numpy.typing import NDArray
 from ..errors import ParameterError, SwgcadError
 from ..geometry._frozen import freeze
 from ..params import Design
+
+if TYPE_CHECKING:
+    from ..analysis.backlash import FlankGrid
 
 __all__ = ["VARIABLES", "DesignSpace", "Objective", "Evaluation", "OptimizationResult", "optimize", "pareto_front",
            "ParetoFront", "random_search", "RandomSearchResult", "RobustCriterion", "OBJECTIVES"]  # fmt: skip
@@ -79,6 +83,17 @@ class RobustCriterion(Protocol):
     def __call__(self, design: Design) -> Mapping[str, float]: ...
 
 
+def _takes_grid(criterion: Any) -> bool:
+    """Whether ``criterion`` is callable as criterion(design, grid=…)."""
+    if not callable(criterion):
+        return False
+    try:
+        params = inspect.signature(criterion).parameters.values()
+    except (TypeError, ValueError):  # pragma: no cover - a builtin without a signature
+        return False
+    return any(p.name == "grid" or p.kind is inspect.Parameter.VAR_KEYWORD for p in params)
+
+
 @dataclass(frozen=True)
 class Evaluation:
     F: float
@@ -105,6 +120,13 @@ class Objective:
     min_top_land : minimum FS top land and CS tip thickness, × m
     fast : solver sampling used inside the loop (n_profile, n_phi); the result is re-analysed
         at full resolution afterwards
+    strength : None, or a strength criterion called as ``strength(design, grid=…)`` -> rated
+        torque, N·m, such as :class:`swgcad.strength.reduced.ReducedStrength`; ``grid`` is the
+        design's one clearance (:func:`swgcad.analysis.backlash.flank_grid`) that the backlash
+        also reads, computed once per evaluation on ``strength_grid`` tooth positions (121
+        without a criterion; the criterion's rating on 241 is within 4.3 % (median 0.9 %) of
+        a converged grid, 5761, on 16 random designs; on 721 within 2.6 %, but the grid takes
+        0.17 s against 0.07 s; tests/test_optimize_strength.py)
     """
 
     space: DesignSpace
@@ -116,14 +138,19 @@ class Objective:
     fast: tuple[int, int] = (300, 541)
     robust: RobustCriterion | None = None
     p_interference_max: float = 0.05
-    strength: Callable[[Design], float] | None = None
+    strength: Callable[..., float] | None = None
     weight_torque: float = 0.0
     torque_ref_Nm: float = 100.0
+    strength_grid: int = 241
 
     def __post_init__(self) -> None:
-        if self.strength is not None and not callable(self.strength):
-            raise ParameterError("strength", self.strength, "None or a strength criterion (design -> rated torque, "
-                                 "N·m), e.g. swgcad.strength.reduced.ReducedStrength")  # fmt: skip
+        if self.strength is not None and not _takes_grid(self.strength):
+            raise ParameterError("strength", self.strength, "None or a strength criterion called as "
+                                 "criterion(design, grid=…) -> rated torque, N·m, e.g. "
+                                 "swgcad.strength.reduced.ReducedStrength")  # fmt: skip
+        from ..analysis.backlash import check_count
+
+        check_count("strength_grid", self.strength_grid, 21, 100_001)
         if not (self.weight_torque >= 0 and math.isfinite(self.weight_torque)):
             raise ParameterError("weight_torque", self.weight_torque, "a non-negative number")
         if not self.torque_ref_Nm > 0:
@@ -161,7 +188,7 @@ class Objective:
         try:
             d = self.space.design(x)
             d = d.with_(**{"analysis.n_profile": self.fast[0], "analysis.n_phi": self.fast[1]})
-            J_mm, j_min, tol_mm, cs_top = self._metric(d)
+            J_mm, j_min, tol_mm, cs_top, grid = self._metric(d)
         except SwgcadError as err:
             return Evaluation(PENALTY, math.nan, math.nan, False, str(err))
         h_e = effective_height(d)
@@ -197,7 +224,7 @@ class Objective:
             # the strength criterion (passed in: optimize does not import strength), e.g. the
             # reduced rated torque; a design it cannot rate is a penalised point
             try:
-                T = float(self.strength(d))
+                T = float(self.strength(d, grid=grid))
             except SwgcadError as err:
                 return Evaluation(PENALTY, J_mm * 1e3, h_e, False, f"strength criterion: {err}")
             if not math.isfinite(T):
@@ -210,9 +237,10 @@ class Objective:
             return Evaluation(10.0 + viol, J_mm * 1e3, h_e, False, ", ".join(why))
         return Evaluation(float(F), J_mm * 1e3, h_e, True, "", T)
 
-    def _metric(self, d: Design) -> tuple[float, float, float, float]:
-        """(J, j_min, ε, CS top land) in mm: the objective's metric, the constraint's clearance."""
-        from ..analysis.backlash import backlash
+    def _metric(self, d: Design) -> tuple[float, float, float, float, FlankGrid]:
+        """(J, j_min, ε, CS top land) in mm: the objective's metric, the constraint's clearance;
+        and the clearance grid they read (for the strength criterion's load sharing)."""
+        from ..analysis.backlash import backlash, flank_grid
         from ..analysis.summary import second_conjugate_gap, tooth_figures
         from ..meshing.conjugate import solve
         from ..meshing.cs import cs_curve, curve_from_solve
@@ -224,10 +252,12 @@ class Objective:
             J = g2 if math.isfinite(g2) else 1e-3 * self.j_ref_um * 10
         else:
             curve = cs_curve(d)
-        b = backlash(d, cs=curve, n_psi=90, n_grid=121, detail=False)
+        n_grid = 121 if self.strength is None else self.strength_grid
+        grid = flank_grid(d, curve, n_grid)
+        b = backlash(d, cs=curve, n_psi=90, n_grid=n_grid, detail=False, grid=grid)
         if self.resolved_metric != "g2":
             J = b.j_min if self.resolved_metric == "j_min" else b.peak
-        return J, b.j_min, b.tol.clear_mm, tooth_figures(d, curve).cs_top_land_mm
+        return J, b.j_min, b.tol.clear_mm, tooth_figures(d, curve).cs_top_land_mm, grid
 
     def __call__(self, x: NDArray[np.float64]) -> float:
         return self.evaluate(np.asarray(x, dtype=float)).F

@@ -25,9 +25,10 @@ which turns back at n/i with the CS fixed: the rings turn relative to each other
 Hours = revolutions/(60·n·z2/z1).
 
 Rated torque.  The largest T whose L10 is at least the required life at the input speed n, by
-bisection on T (R grows with T about in proportion: every tooth load grows with the wind-up,
-and teeth that close take their share, measured slightly faster than proportional for the
-size-20 class).  Harmonic
+false position (Illinois) on T from the secant through no torque and the load sharing's own
+torque (R grows with T about in proportion: every tooth load grows with the wind-up, and teeth
+that close take their share, measured slightly faster than proportional for the size-20 class);
+5–7 evaluations of R(T) to 1e-9, each a capped load-sharing solve.  Harmonic
 Drive sets its catalogue rated torque this way, at the rated speed and a WG bearing life of L10 =
 7 000 h (CSF) or 10 000 h (CSG) (README, ``CATALOGUE_CSF_20_100``).
 
@@ -49,10 +50,10 @@ from numpy.typing import NDArray
 from ..errors import ParameterError
 from ..geometry._frozen import freeze
 from ..params import Design, real_number
-from .loadshare import E_STEEL_MPA, LoadSharing
+from .loadshare import E_STEEL_MPA, CappedLoads, LoadSharing
 
 __all__ = ["BearingLife", "Bearing", "BEARINGS", "lobe_loads", "relative_speed_rpm", "rim_spring_back_N",
-           "bearing_life", "bearing_rated_torque", "life_curve", "fs_bore_mm", "wg_bearing", "wg_bearing_rating",
+           "bearing_life", "bearing_rated_torque", "life_rated_torque", "life_curve", "fs_bore_mm", "wg_bearing", "wg_bearing_rating",
            "wg_bearing_lines", "RATED_SPEED_RPM", "RATED_LIFE_H"]  # fmt: skip
 
 LIFE_EXPONENT = 3.0  # ball bearings (ISO 281)
@@ -76,10 +77,51 @@ def lobe_loads(design: Design, ls: LoadSharing, torque_Nm: float | None = None) 
     (default: the load sharing's own torque; same flanks)."""
     push, lobe = _checked(ls)
     F = ls.load_N if torque_Nm is None else ls.loads_at(torque_Nm)
-    f = F[..., None] * push  # (W, z1, 2)
     back = np.array([0.0, -rim_spring_back_N(design, ls.settings.get("E_MPa", E_STEEL_MPA))])
-    return np.stack([np.linalg.norm(np.where((lobe == j)[..., None], f, 0.0).sum(axis=1) + back, axis=-1)
-                     for j in (0, 1)], axis=1)  # fmt: skip
+    on0 = lobe == 0
+    return np.stack([np.linalg.norm(np.einsum("wk,wkc->wc", np.where(on, F, 0.0), push) + back, axis=-1)
+                     for on in (on0, ~on0)], axis=1)  # fmt: skip
+
+
+class _EquivalentLoad:
+    """P(T) = the cube mean of :func:`lobe_loads` at T ≥ 0 on the load sharing's flanks, for the
+    rating's root finding: only the teeth that can carry load up to a cap
+    (:meth:`~.loadshare.LoadSharing.capped`; a torque above it raises the cap), each lobe's
+    vector sum a bincount (the same numbers as ``_equivalent(lobe_loads(…))``, tests/test_bearing.py)."""
+
+    def __init__(self, design: Design, ls: LoadSharing) -> None:
+        self.push, self.lobe = _checked(ls)
+        self.ls = ls
+        self.n = 2 * ls.gap_mm.shape[0]
+        self.back = rim_spring_back_N(design, ls.settings.get("E_MPa", E_STEEL_MPA))
+        self.sign = 1.0 if ls.torque_Nm >= 0 else -1.0
+        self.capped: CappedLoads | None = None
+
+    def _sum(self, F: NDArray[np.float64], bins: NDArray[np.intp], px: NDArray[np.float64],
+             py: NDArray[np.float64]) -> float:  # fmt: skip
+        Rx = np.bincount(bins, F * px, minlength=self.n)
+        Ry = np.bincount(bins, F * py, minlength=self.n) - self.back
+        return float(np.mean(np.hypot(Rx, Ry) ** LIFE_EXPONENT) ** (1 / LIFE_EXPONENT))
+
+    def of_own_loads(self) -> float:
+        """P at the load sharing's own torque, from its loads."""
+        F = self.ls.load_N
+        rows, cols = np.nonzero(F > 0)
+        return self._sum(F[rows, cols], 2 * rows + self.lobe[rows, cols], self.push[rows, cols, 0],
+                         self.push[rows, cols, 1])  # fmt: skip
+
+    def raise_cap(self, cap_Nm: float) -> None:
+        """Keep the teeth that can carry load up to ``cap_Nm`` (if above the cap held)."""
+        if self.capped is None or cap_Nm > self.capped.cap_Nm:
+            self.capped = cl = self.ls.capped(self.sign * cap_Nm)
+            self.bins = 2 * cl.rows + self.lobe[cl.rows, cl.cols]
+            self.px, self.py = self.push[cl.rows, cl.cols, 0], self.push[cl.rows, cl.cols, 1]
+
+    def __call__(self, T: float) -> float:
+        if self.capped is None or T > self.capped.cap_Nm:
+            self.raise_cap(2.0 * T)
+        assert self.capped is not None  # raise_cap set it
+        return self._sum(self.capped.loads(T), self.bins, self.px, self.py)
 
 
 def relative_speed_rpm(design: Design, n_rpm: float) -> float:
@@ -187,35 +229,76 @@ def life_curve(design: Design, ls: LoadSharing, C_N: float, n_rpm: float, torque
     return np.array([_revolutions(C, p) / (60 * n_rel) for p in P])
 
 
-def bearing_rated_torque(design: Design, ls: LoadSharing, C_N: float, n_rpm: float, life_hours: float,
-                         *, rtol: float = 1e-9) -> tuple[float, BearingLife]:  # fmt: skip
-    """The largest output torque whose WG bearing L10 is at least ``life_hours`` at ``n_rpm``
-    (bisection on T, the lower end returned, so its life is ≥ the requirement), and the life
-    there.  HD's catalogue basis is L10 = 7 000 h at 2 000 rpm for the CSF series.  Where the
-    rim's spring-back alone leaves a shorter life, no torque meets it: 0 is returned with the
-    life at no torque (below the requirement; :func:`wg_bearing_rating` says so)."""
+def life_rated_torque(design: Design, ls: LoadSharing, C_N: float, n_rpm: float, life_hours: float,
+                      *, rtol: float = 1e-9) -> float:  # fmt: skip
+    """The largest output torque (N·m) whose WG bearing L10 is at least ``life_hours`` at
+    ``n_rpm``: false position on T to ``rtol``, the end below the root returned, so its life is ≥ the
+    requirement; 0 where the rim's spring-back alone leaves a shorter life.  The number alone,
+    for the optimizer's criterion; :func:`bearing_rated_torque` adds the life there."""
     C = _rating(C_N)
     L = real_number(life_hours, "life_hours", 0.0, 1e9, lo_open=True)
     n_rel = relative_speed_rpm(design, n_rpm)
     tol = real_number(rtol, "rtol", 1e-15, 0.1)
-    sign = 1.0 if ls.torque_Nm >= 0 else -1.0
     # the equivalent load the life allows: (C/P)³·10⁶/2 = L·60·n_rel
-    P_allowed = C * (1e6 / (ZONES_PER_REVOLUTION * L * 60 * n_rel)) ** (1 / LIFE_EXPONENT)
+    # (less 1e-12 of it, so that the life at the torque returned, summed in another order by
+    # bearing_life, is still ≥ the requirement)
+    P_allowed = C * (1e6 / (ZONES_PER_REVOLUTION * L * 60 * n_rel)) ** (1 / LIFE_EXPONENT) * (1 - 1e-12)
 
-    def P(T: float) -> float:
-        return _equivalent(lobe_loads(design, ls, sign * T))
-
-    if P(0.0) > P_allowed:
-        return 0.0, bearing_life(design, ls, C, n_rpm, 0.0)
-    lo, hi = 0.0, 1.0
-    while P(hi) <= P_allowed:
-        lo, hi = hi, 2.0 * hi
+    # R = |spring-back| for every lobe at no torque; at the load sharing's own torque, its loads
+    P0 = _equivalent(np.full(2, rim_spring_back_N(design, ls.settings.get("E_MPa", E_STEEL_MPA))))
+    if P0 > P_allowed:
+        return 0.0
+    P = _EquivalentLoad(design, ls)
+    T_b = abs(ls.torque_Nm)
+    P_b = P.of_own_loads() if T_b > 0 else P0
+    if not P_b > P0:
+        T_b = 1.0
+        P_b = P(T_b)
+    # false position (Illinois) on f(T) = P(T) − P_allowed, f(0) < 0: R is nearly linear in T, so
+    # the secant through (0, P0) and (T_b, P_b) lands within a few per cent; the bracket is
+    # widened from there until it holds, and its end with f ≤ 0 returned (life ≥ the requirement)
+    guess = (P_allowed - P0) / (P_b - P0) * T_b if P_b > P0 else T_b
+    P.raise_cap(1.25 * guess)
+    lo, f_lo = 0.0, P0 - P_allowed
+    hi, f_hi = guess, P(guess) - P_allowed
+    while f_hi <= 0:  # widen by the secant (at least by a tenth) until the root is bracketed
+        step = (hi - lo) * -f_hi / (f_hi - f_lo) if f_hi > f_lo else hi
+        lo, f_lo = hi, f_hi
+        hi = hi + max(step * 1.05, 0.1 * hi)
         if hi > 1e12:  # pragma: no cover - R grows with T once a tooth is loaded
             raise ParameterError("design", "no bearing load", "a design whose teeth load the WG")
+        f_hi = P(hi) - P_allowed
+    side = 0
     while hi - lo > tol * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if P(mid) <= P_allowed else (lo, mid)
-    return lo, bearing_life(design, ls, C, n_rpm, sign * lo)
+        t = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+        if not lo < t < hi:
+            t = 0.5 * (lo + hi)
+        f_t = P(t) - P_allowed
+        if f_t <= 0:
+            lo, f_lo = t, f_t
+            if side == -1:
+                f_hi *= 0.5  # Illinois: halve the stale end's value
+            side = -1
+        else:
+            hi, f_hi = t, f_t
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+        if f_t == 0:
+            break
+    return lo
+
+
+def bearing_rated_torque(design: Design, ls: LoadSharing, C_N: float, n_rpm: float, life_hours: float,
+                         *, rtol: float = 1e-9) -> tuple[float, BearingLife]:  # fmt: skip
+    """The largest output torque whose WG bearing L10 is at least ``life_hours`` at ``n_rpm``
+    (:func:`life_rated_torque`), and the life there.  HD's catalogue basis is L10 = 7 000 h at
+    2 000 rpm for the CSF series.  Where the rim's spring-back alone leaves a shorter life, no
+    torque meets it: 0 is returned with the life at no torque (below the requirement;
+    :func:`wg_bearing_rating` says so)."""
+    T = life_rated_torque(design, ls, C_N, n_rpm, life_hours, rtol=rtol)
+    sign = 1.0 if ls.torque_Nm >= 0 else -1.0
+    return T, bearing_life(design, ls, C_N, n_rpm, sign * T)
 
 
 # --------------------------------------------------------------------------- catalogue bearings

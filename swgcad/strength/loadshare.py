@@ -39,25 +39,25 @@ for a solid body; the DCA tooth's own shape and the thin FS rim are not in it (t
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..analysis.backlash import check_count, flank_grid, tooth_angles
-from ..analysis.outlines import FsOutline
+from ..analysis.backlash import FlankGrid, check_count, flank_grid
 from ..errors import ParameterError
-from ..geometry._frozen import freeze
-from ..geometry.frames import fold_lobes, rotate_cw
-from ..geometry.profile import flex_tooth
+from ..geometry._frozen import freeze, readonly
+from ..geometry.frames import fold_lobes
 from ..meshing.cs import CsCurve, cs_curve
 from ..meshing.kinematics import Kinematics, kinematics
 from ..params import Design, real_number
 
-__all__ = ["E_STEEL_MPA", "ISO_E_REF_MPA", "CATALOGUE_CSF_20_100", "default_compliance", "LoadSharing",
+__all__ = ["E_STEEL_MPA", "ISO_E_REF_MPA", "CATALOGUE_CSF_20_100", "default_compliance", "LoadSharing", "CappedLoads",
            "load_sharing", "wg_angles", "phase_period", "PSI_SPANS", "StiffnessCurve", "stiffness_curve", "CatalogueStiffness", "catalogue_stiffness"]  # fmt: skip
 
 E_STEEL_MPA = 205_000.0
@@ -123,104 +123,200 @@ class _Mesh:
     raw_min_gap: float  # mm, before clipping at 0
     push: NDArray[np.float64]  # (W, z1, 2) force on the WG per newton of tooth load (S2, mirrored for the left flank)
     lobe: NDArray[np.int8]  # (W, z1) the WG lobe the tooth sits on (0 or 1)
-
-
-def _normals(fs: FsOutline, u: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Outward unit normals (…, 2) in S1 of the FS half outline at arc lengths u (the outline
-    runs from the tooth-space axis to the tooth axis with the material on its left)."""
-    h = 1e-7 * fs.length
-    lo = np.clip(u - h, 0.0, fs.length)
-    hi = np.clip(u + h, 0.0, fs.length)
-    t = fs.points(hi) - fs.points(lo)
-    t /= np.linalg.norm(t, axis=-1, keepdims=True)
-    return np.stack([t[..., 1], -t[..., 0]], axis=-1)  # tangent turned clockwise by 90°
+    paired: bool = False  # an even ring: tooth k + z1/2 sits as tooth k (columns z1/2… copy the first half)
 
 
 def _arm(kin: Kinematics, phi1: NDArray[np.float64], xy: NDArray[np.float64], n1: NDArray[np.float64]):
     """Closing rate per output radian, n2·(∂r2/∂φ1)|φ2 / (dφ/dφ1), of S1 points xy with normals n1
-    on teeth at φ1 (all (…) arrays broadcast together), mm/rad."""
-    c = kin.curve
-    r, r1, r2 = c.r(phi1), c.dr(phi1), c.d2r(phi1)
+    on teeth at φ1 (all (…) arrays broadcast together), mm/rad — from the pose itself (its arc
+    length: the load sharing's fast path :func:`_arm_of` is checked against it)."""
     beta, _, _ = kin.pose(phi1)
     gamma = phi1 - kin.ratio * kin.phi(phi1)
-    dmu = (r1 * r1 - r * r2) / (r * r + r1 * r1)
+    return _arm_of(kin, phi1, kin.curve.jet(phi1), xy, n1, (np.cos(gamma), np.sin(gamma)), (np.cos(beta), np.sin(beta)))
+
+
+def _arm_of(kin: Kinematics, phi1, jet, xy, n1, cs_gamma, cs_beta):
+    """:func:`_arm` from the curve's (r, r', r'') and the cosines and sines of γ and β."""
+    r, r1, r2 = jet
+    cg, sg = cs_gamma
+    cb, sb = cs_beta
+    q = r * r + r1 * r1
+    dmu = (r1 * r1 - r * r2) / q
     x, y = xy[..., 0], xy[..., 1]
-    cb, sb = np.cos(beta), np.sin(beta)
     # M21 (SPEC §4) differentiated in φ1 with the CS held: dγ = 1, dβ = 1 + μ'
-    dX = (-x * sb + y * cb) * (1 + dmu) + r1 * np.sin(gamma) + r * np.cos(gamma)
-    dY = (-x * cb - y * sb) * (1 + dmu) + r1 * np.cos(gamma) - r * np.sin(gamma)
-    n2 = rotate_cw(n1, beta)
-    return (n2[..., 0] * dX + n2[..., 1] * dY) / kin.dphi(phi1)
+    dX = (-x * sb + y * cb) * (1 + dmu) + r1 * sg + r * cg
+    dY = (-x * cb - y * sb) * (1 + dmu) + r1 * cg - r * sg
+    nx, ny = n1[..., 0], n1[..., 1]
+    n2x, n2y = nx * cb + ny * sb, -nx * sb + ny * cb  # n1 turned clockwise by β (frames.rotate_cw)
+    return (n2x * dX + n2y * dY) / kin.dphi_of_speed(phi1, np.sqrt(q))
 
 
-def _mesh(design: Design, psi: NDArray[np.float64], sign: int, n_grid: int, cs: CsCurve | None) -> _Mesh:
+def _phi1_at(kin: Kinematics, grid: FlankGrid, p: NDArray[np.float64]) -> NDArray[np.float64]:
+    """φ1 of tooth angles p inside the grid: the cubic Hermite interpolant of the grid's exact
+    (φ, φ1) pairs with the exact slopes dφ1/dφ there (:attr:`FlankGrid.phi1_cubic`) — within
+    ~1e-11 rad of :meth:`~swgcad.meshing.kinematics.Kinematics.phi1_of_phi`
+    (tests/test_loadshare.py) at no arc-length integral (the Newton inverse costs ms here)."""
+    x = grid.phi
+    h = x[1] - x[0]  # uniform in φ
+    i = np.clip(((p - x[0]) / h).astype(np.intp), 0, len(x) - 2)
+    t = (p - x[i]) / h
+    c0, c1, c2, c3 = grid.phi1_cubic
+    return ((c3[i] * t + c2[i]) * t + c1[i]) * t + c0[i]
+
+
+@functools.lru_cache(maxsize=64)
+def _positions(z1: int, z2: int, psi: tuple[float, ...]) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
+    """Tooth angles φ folded onto the lobes and the lobe of each tooth, (W, z1) each, read-only
+    (SPEC §2): the same for every design of a gear (the optimizer's), so kept."""
+    phi, lobe = fold_lobes(2 * math.pi * np.arange(z1)[None, :] / z1 - (z2 / z1) * np.asarray(psi)[:, None])
+    return readonly(phi), readonly((lobe % 2).astype(np.int8))
+
+
+def _mesh(design: Design, psi: NDArray[np.float64], sign: int, n_grid: int, cs: CsCurve | None,
+          grid: FlankGrid | None = None) -> _Mesh:  # fmt: skip
     # the backlash's own grid of the one clearance (without its refined minimum, unused here)
-    _, grid_phi, grid_phi1, j_right, u_right = flank_grid(design, cs_curve(design) if cs is None else cs, n_grid)
+    if grid is None:
+        grid = flank_grid(design, cs_curve(design) if cs is None else cs, n_grid)
+    else:
+        grid = grid.checked(design, cs, n_grid)
+    grid_phi, j_right, u_right = grid.phi, grid.j_mm, grid.u_mm
     kin = kinematics(design)
-    fs = FsOutline(flex_tooth(design))
-    phi = tooth_angles(kin.z1, kin.z2, psi)
-    lobe = fold_lobes(2 * math.pi * np.arange(kin.z1)[None, :] / kin.z1 - (kin.z2 / kin.z1) * psi[:, None])[1] % 2
+    fs = grid.outline
+    xy_nodes, n_nodes = grid.nodes
+    z1 = kin.z1
+    phi, lobe = _positions(z1, kin.z2, tuple(float(v) for v in psi))
     # the left flank of a tooth at φ is the right flank of the mirrored tooth at −φ (SPEC §2)
     p = phi if sign > 0 else -phi
-    inside = (p >= grid_phi[0]) & (p <= grid_phi[-1])
-    gap = np.where(inside, np.interp(p, grid_phi, j_right), np.inf)
-    raw = float(gap[inside].min()) if inside.any() else math.inf
-    gap = np.where(inside, np.maximum(gap, 0.0), np.inf)
-    # the nearest FS point of the grid position nearest to each tooth, posed at the tooth's own φ1
-    k = np.clip(np.searchsorted(grid_phi, p), 1, len(grid_phi) - 1)
-    k = np.where(np.abs(grid_phi[k - 1] - p) < np.abs(grid_phi[k] - p), k - 1, k)
+    # the two lobes' teeth of an even ring sit alike (tooth k + z1/2 at φ_k + π): one lobe's
+    # teeth are computed and copied to the other; only the teeth in the window
+    n_c = z1 // 2 if z1 % 2 == 0 else z1
+    pc = p[:, :n_c]
+    inside_c = (pc >= grid_phi[0]) & (pc <= grid_phi[-1])
+    q = pc[inside_c]
+    g_q = np.interp(q, grid_phi, j_right)
+    # the nearest FS point of the grid position nearest to each tooth, posed at the tooth's own
+    # φ1 (its φ is q: the pose needs no arc length; μ = atan(−r'/r) by its cosine and sine)
+    k = np.clip(np.searchsorted(grid_phi, q), 1, len(grid_phi) - 1)
+    k = np.where(np.abs(grid_phi[k - 1] - q) < np.abs(grid_phi[k] - q), k - 1, k)
     u = u_right[k]
-    phi1 = kin.phi1_of_phi(np.where(inside, p, 0.0))
-    xy = fs.points(u)
-    n1 = _normals(fs, u)
-    arm = np.where(inside, _arm(kin, phi1, xy, n1), 0.0)
+    phi1_q = _phi1_at(kin, grid, q)
+    jet = kin.curve.jet(phi1_q)
+    r, r1 = jet[0], jet[1]
+    rho = np.hypot(r, r1)
+    cmu, smu = r / rho, -r1 / rho
+    gamma = phi1_q - kin.ratio * q
+    cg, sg = np.cos(gamma), np.sin(gamma)
+    cb, sb = cg * cmu - sg * smu, sg * cmu + cg * smu  # β = γ + μ
+    n1 = n_nodes[k]
+    arm_q = _arm_of(kin, phi1_q, jet, xy_nodes[k], n1, (cg, sg), (cb, sb))
     tip = fs.breaks[-2]  # start of the tip land = the tip corner A, s = 0 (SPEC §3)
-    s = np.clip(tip - u, 0.0, flex_tooth(design).length)
-    # the CS pushes the tooth along −n; the part along the tooth's axis ŷ1 (the deformed neutral
-    # curve's normal, SPEC §4) presses the rim onto the WG (swgcad.strength.bearing)
-    beta = kin.pose(phi1)[0]
-    axis = rotate_cw(np.array([0.0, 1.0]), beta)  # ŷ1 in S2
-    push = np.where(inside[..., None], -n1[..., 1:2] * axis, 0.0)
-    return _Mesh(phi, phi1, gap, arm, s, raw, push, lobe.astype(np.int8))
+    # the CS pushes the tooth along −n; the part along the tooth's axis ŷ1 = (sin β, cos β) in S2
+    # (the deformed neutral curve's normal, SPEC §4) presses the rim onto the WG (.bearing)
+    push_q = -n1[:, 1:2] * np.stack([sb, cb], axis=-1)
+
+    def spread(values: NDArray[np.float64], fill: float) -> NDArray[np.float64]:
+        out = np.full((*pc.shape, *values.shape[1:]), fill)
+        out[inside_c] = values
+        return out if n_c == z1 else np.concatenate([out, out], axis=1)
+
+    raw = float(g_q.min()) if q.size else math.inf
+    gap = spread(np.maximum(g_q, 0.0), np.inf)
+    phi1, arm, push = spread(phi1_q, 0.0), spread(arm_q, 0.0), spread(push_q, 0.0)
+    s = spread(np.clip(tip - u, 0.0, fs.tooth.length), 0.0)
+    return _Mesh(phi, phi1, gap, arm, s, raw, push, lobe, n_c < z1)
 
 
 # --------------------------------------------------------------------------- the contact solve
+@dataclass(frozen=True)
+class _Breakpoints:
+    """The contact solve's rows sorted once: breakpoints θ_j = g/a ascending, the cumulative slope
+    K and intercept B after each, and the torque M_j at each (teeth before it loaded), (W, Z)."""
+
+    K: NDArray[np.float64]
+    B: NDArray[np.float64]
+    M: NDArray[np.float64]
+
+
+def _breakpoints(gap: NDArray[np.float64], arm: NDArray[np.float64], comp: NDArray[np.float64]) -> _Breakpoints:
+    ok = (arm > 0) & np.isfinite(gap)
+    W, Z = gap.shape
+    brk = np.full(gap.shape, np.inf)
+    brk[ok] = gap[ok] / arm[ok]
+    # each row's teeth in the order they close; their slopes a²/c and intercepts g·a/c summed
+    flat = (np.argsort(brk, axis=1) + Z * np.arange(W)[:, None]).ravel()
+    brk = brk.ravel()[flat].reshape(W, Z)
+    on = np.isfinite(brk)
+    a = np.where(on, arm.ravel()[flat].reshape(W, Z), 0.0)
+    ac = a / comp.ravel()[flat].reshape(W, Z)
+    K = np.cumsum(a * ac, axis=1)  # slope added at the breakpoint, N·mm/rad
+    B = np.cumsum(np.where(on, gap.ravel()[flat].reshape(W, Z), 0.0) * ac, axis=1)  # intercept, N·mm
+    if not np.all(K[:, -1] > 0):
+        raise ParameterError("design", "no tooth can carry load", "a design whose loaded flanks close under torque")
+    # torque at each breakpoint with the teeth before it loaded: M_j = K_{j−1}·θ_j − B_{j−1}
+    M = np.full(gap.shape, np.inf)
+    M[:, 0] = 0.0
+    M[:, 1:] = np.where(on[:, 1:], K[:, :-1] * np.where(on[:, 1:], brk[:, 1:], 0.0) - B[:, :-1], np.inf)
+    M[:, 0] = np.where(on[:, 0], 0.0, np.inf)
+    return _Breakpoints(K, B, M)
+
+
+def _theta_of(bp: _Breakpoints, torque_Nmm: NDArray[np.float64]) -> NDArray[np.float64]:
+    """θ (W, N) at torques (N,) ≥ 0 from the sorted rows: the last breakpoint at or below T."""
+    W, Z = bp.K.shape
+    if W * Z * torque_Nmm.size <= 1 << 20:  # all rows at once
+        j = np.maximum((bp.M[:, :, None] <= torque_Nmm[None, None, :]).sum(axis=1) - 1, 0)  # (W, N)
+        rows = np.arange(W)[:, None]
+        theta = (torque_Nmm[None, :] + bp.B[rows, j]) / bp.K[rows, j]
+    else:
+        theta = np.empty((W, torque_Nmm.size))
+        for w in range(W):  # one searchsorted per WG angle
+            jw = np.maximum(np.searchsorted(bp.M[w], torque_Nmm, side="right") - 1, 0)
+            theta[w] = (torque_Nmm + bp.B[w, jw]) / bp.K[w, jw]
+    theta[:, torque_Nmm == 0] = 0.0  # no torque, no wind-up (inside any backlash)
+    return theta
+
+
 def _solve(gap: NDArray[np.float64], arm: NDArray[np.float64], comp: NDArray[np.float64],
            torque_Nmm: NDArray[np.float64]) -> NDArray[np.float64]:  # fmt: skip
     """θ ≥ 0 (rad) with Σ max(0, a θ − g)·a/c = T for each row (W, Z) and each torque (N,) ≥ 0:
     (W, N).  Exact: Σ is linear between the sorted breakpoints g/a."""
-    ok = (arm > 0) & np.isfinite(gap)
-    a = np.where(ok, arm, 0.0)
-    g = np.where(ok, gap, 0.0)
-    k = np.where(ok, a * a / comp, 0.0)  # slope added at the breakpoint, N·mm/rad
-    b = np.where(ok, g * a / comp, 0.0)  # intercept added there, N·mm
-    brk = np.where(ok, g / np.where(ok, a, 1.0), np.inf)
-    order = np.argsort(brk, axis=1)
-    brk = np.take_along_axis(brk, order, axis=1)
-    K = np.cumsum(np.take_along_axis(k, order, axis=1), axis=1)
-    B = np.cumsum(np.take_along_axis(b, order, axis=1), axis=1)
-    # torque at each breakpoint with the teeth before it loaded: M_j = K_{j−1}·θ_j − B_{j−1}
-    Kp = np.pad(K, ((0, 0), (1, 0)))[:, :-1]
-    Bp = np.pad(B, ((0, 0), (1, 0)))[:, :-1]
-    with np.errstate(invalid="ignore"):
-        M = np.where(np.isfinite(brk), Kp * brk - Bp, np.inf)
-    if not np.all(K[:, -1] > 0):
-        raise ParameterError("design", "no tooth can carry load", "a design whose loaded flanks close under torque")
-    theta = np.empty((gap.shape[0], torque_Nmm.size))
-    for w in range(gap.shape[0]):  # W is tens: one searchsorted per WG angle
-        j = np.searchsorted(M[w], torque_Nmm, side="right") - 1  # last breakpoint at or below T
-        j = np.clip(j, 0, None)
-        theta[w] = (torque_Nmm + B[w, j]) / K[w, j]
-        theta[w, torque_Nmm == 0] = 0.0  # no torque, no wind-up (inside any backlash)
-    return theta
+    return _theta_of(_breakpoints(gap, arm, comp), torque_Nmm)
 
 
 def _loads(gap, arm, comp, theta):
     """F_k = max(0, a_k θ − g_k)/c_k (N), (W, Z) for θ (W,)."""
-    ok = (arm > 0) & np.isfinite(gap)
-    with np.errstate(invalid="ignore"):
-        f = np.maximum(0.0, arm * theta[:, None] - gap) / comp
-    return np.where(ok, f, 0.0)
+    # outside the window gap = +inf and arm = 0: a·θ − g = −inf, no load (no inf − inf: θ is finite)
+    return np.where(arm > 0, np.maximum(0.0, arm * theta[:, None] - gap) / comp, 0.0)
+
+
+@dataclass(frozen=True)
+class CappedLoads:
+    """:meth:`LoadSharing.capped`: the teeth (rows, cols) that can carry load up to ``cap_Nm``,
+    their arms, gaps and compliances, and the first columns of the solve's sorted rows that
+    torques up to the cap reach.  :meth:`loads` equals ``loads_at(T)[rows, cols]`` for T ≤ cap,
+    and every other tooth carries nothing there."""
+
+    cap_Nm: float
+    rows: NDArray[np.intp]
+    cols: NDArray[np.intp]
+    a: NDArray[np.float64]
+    g: NDArray[np.float64]
+    c: NDArray[np.float64]
+    K: NDArray[np.float64]
+    B: NDArray[np.float64]
+    M: NDArray[np.float64]
+
+    def loads(self, torque_Nm: float) -> NDArray[np.float64]:
+        """F (N) of the kept teeth at |T| ≤ the cap (N·m, a plain float: no validation)."""
+        T = abs(torque_Nm) * 1e3
+        if T > self.cap_Nm * 1e3 * (1 + 1e-12):
+            raise ParameterError("torque_Nm", torque_Nm, f"a torque up to the cap, {self.cap_Nm:g} N·m")
+        if T == 0:
+            return np.zeros(self.a.shape)
+        j = np.maximum((self.M <= T).sum(axis=1) - 1, 0)
+        w = np.arange(self.K.shape[0])
+        theta = (T + self.B[w, j]) / self.K[w, j]
+        return np.maximum(0.0, self.a * theta[self.rows] - self.g) / self.c
 
 
 # --------------------------------------------------------------------------- validation
@@ -295,9 +391,31 @@ class LoadSharing:
     def loads_at(self, torque_Nm: float) -> NDArray[np.float64]:
         """The tooth loads (W, z1), N, at another output torque on the same flanks: these gaps,
         arms and compliances solved again (exact, as :meth:`max_load_at`)."""
+        return _loads(self.gap_mm, self.arm_mm, self.compliance_mm_per_N, self.tooth_wind_up(torque_Nm))
+
+    def tooth_wind_up(self, torque_Nm: float) -> NDArray[np.float64]:
+        """|θ| (W,), rad, of the teeth alone (no series compliance) at another output torque on
+        the same flanks: the solve's sorted breakpoints read at that torque (exact, µs)."""
         T = self._same_flanks(torque_Nm)
-        theta = _solve(self.gap_mm, self.arm_mm, self.compliance_mm_per_N, np.array([T * 1e3]))[:, 0]
-        return _loads(self.gap_mm, self.arm_mm, self.compliance_mm_per_N, theta)
+        return _theta_of(self._breakpoints, np.array([T * 1e3]))[:, 0]
+
+    def capped(self, cap_Nm: float) -> CappedLoads:
+        """The teeth that can carry load at torques up to ``cap_Nm`` on these flanks, as flat
+        arrays, for the loads at many torques ≤ the cap at µs each (the bearing's rating)."""
+        cap = self._same_flanks(cap_Nm)
+        bp = self._breakpoints
+        theta = _theta_of(bp, np.array([cap * 1e3]))[:, 0]
+        ok = (self.arm_mm > 0) & np.isfinite(self.gap_mm)
+        keep = ok & (self.gap_mm <= self.arm_mm * theta[:, None])
+        rows, cols = np.nonzero(keep)
+        n = max(1, int((bp.M <= cap * 1e3).sum(axis=1).max()))
+        return CappedLoads(cap, rows, cols, self.arm_mm[keep], self.gap_mm[keep], self.compliance_mm_per_N[keep],
+                           bp.K[:, :n], bp.B[:, :n], bp.M[:, :n])  # fmt: skip
+
+    @cached_property
+    def _breakpoints(self) -> _Breakpoints:
+        """The solve's sorted rows, once per load sharing (:meth:`loads_at` is then µs)."""
+        return _breakpoints(self.gap_mm, self.arm_mm, self.compliance_mm_per_N)
 
     def _same_flanks(self, torque_Nm: Any) -> float:
         T = _torque(torque_Nm)
@@ -361,9 +479,9 @@ def wg_angles(design: Design, n_psi: int, span: str = "revolution") -> NDArray[n
 
 
 def load_sharing(design: Design, torque_Nm: float, compliance: float | Callable[[NDArray[np.float64]], ArrayLike] | None = None,
-                 *, compliance_of: str = "phi1", n_psi: int = 36, E_MPa: float = E_STEEL_MPA, n_grid: int = 721,
+                 *, compliance_of: str = "phi1", n_psi: int = 36, E_MPa: float = E_STEEL_MPA, n_grid: int | None = None,
                  series_compliance_rad_per_Nm: float = 0.0, cs: CsCurve | None = None,
-                 psi_span: str = "revolution") -> LoadSharing:  # fmt: skip
+                 psi_span: str = "revolution", grid: FlankGrid | None = None) -> LoadSharing:  # fmt: skip
     """Tooth loads, loaded teeth and wind-up of ``design`` at the output torque ``torque_Nm``.
 
     Parameters
@@ -379,7 +497,8 @@ def load_sharing(design: Design, torque_Nm: float, compliance: float | Callable[
         as ``lambda s: (c_fs(s) + c_cs(s)) / face_width_mm`` with ``compliance_of="s"``
     n_psi : WG angles (≥ 1), evenly spread over ``psi_span``
     E_MPa : Young's modulus for the default compliance
-    n_grid : tooth positions over the engagement window the clearance is computed on
+    n_grid : tooth positions over the engagement window the clearance is computed on (default
+        721, or the size of ``grid``)
     series_compliance_rad_per_Nm : a torsional compliance in series with the teeth (the FS cup's
         torsion, the output flange, …), added to θ as T·c; 0 by default (teeth only)
     cs : the circular spline (default: the one the design's analysis settings name)
@@ -388,21 +507,36 @@ def load_sharing(design: Design, torque_Nm: float, compliance: float | Callable[
         sit as before: every WG angle is a distinct tooth phase, which is what the largest tooth
         load needs — over a revolution, 12 or 36 angles of a z2 = 162 drive see only two phases
         and the largest load came out up to 4 % low)
+    grid : the :func:`~swgcad.analysis.backlash.flank_grid` of this design (against ``cs``, if
+        given) on ``n_grid`` positions, if already computed — the backlash's own (the
+        optimizer's objective computes one for both); a grid of another design, CS or size is
+        refused
     """
     T = _torque(torque_Nm)
     c_series = real_number(series_compliance_rad_per_Nm, "series_compliance_rad_per_Nm", 0.0, 1.0)
     n_psi = check_count("n_psi", n_psi, 1, 100_000)
+    if n_grid is None:
+        n_grid = 721 if grid is None else grid.n_grid
     n_grid = check_count("n_grid", n_grid, 21, 100_001)
     sign = 1 if T >= 0 else -1
     psi = wg_angles(design, n_psi, psi_span)
-    mesh = _mesh(design, psi, sign, n_grid, cs)
+    mesh = _mesh(design, psi, sign, n_grid, cs, grid)
     comp, comp_label = _compliance(compliance, compliance_of, design, E_MPa, mesh)
-    theta = _solve(mesh.gap, mesh.arm, comp, np.array([abs(T) * 1e3]))[:, 0]
+    if mesh.paired and np.array_equal(comp[:, : comp.shape[1] // 2], comp[:, comp.shape[1] // 2 :]):
+        # the two lobes' teeth alike: each carries half the torque, θ(T) = θ_half(T/2) exactly
+        h = comp.shape[1] // 2
+        half = _breakpoints(mesh.gap[:, :h], mesh.arm[:, :h], comp[:, :h])
+        bp = _Breakpoints(2 * half.K, 2 * half.B, 2 * half.M)
+    else:
+        bp = _breakpoints(mesh.gap, mesh.arm, comp)
+    theta = _theta_of(bp, np.array([abs(T) * 1e3]))[:, 0]
     F = _loads(mesh.gap, mesh.arm, comp, theta)
     settings = {**_settings(design, mesh, comp_label, E_MPa, n_psi, n_grid, sign),
                 "series_compliance_rad_per_Nm": c_series, "psi_span": psi_span}  # fmt: skip
-    return LoadSharing(T, psi, mesh.phi, mesh.gap, mesh.arm, comp, F, sign * theta + T * c_series, (F > 0).sum(axis=1),
-                       settings, mesh.push, mesh.lobe)  # fmt: skip
+    out = LoadSharing(T, psi, mesh.phi, mesh.gap, mesh.arm, comp, F, sign * theta + T * c_series, (F > 0).sum(axis=1),
+                      settings, mesh.push, mesh.lobe)  # fmt: skip
+    out.__dict__["_breakpoints"] = bp  # the solve's sorted rows, kept for loads_at (cached_property's slot)
+    return out
 
 
 def _settings(design, mesh, comp_label, E_MPa, n_psi, n_grid, sign) -> dict[str, Any]:
@@ -505,8 +639,9 @@ def stiffness_curve(design: Design, torques_Nm: ArrayLike, compliance=None, *, c
     c_series = real_number(series_compliance_rad_per_Nm, "series_compliance_rad_per_Nm", 0.0, 1.0)
     psi = np.linspace(0.0, 2 * math.pi, n_psi, endpoint=False)
     rows, labels, meshes = [], [], []
+    grid = flank_grid(design, cs_curve(design) if cs is None else cs, n_grid)  # one clearance for both flank sets
     for sign in (1, -1):
-        mesh = _mesh(design, psi, sign, n_grid, cs)
+        mesh = _mesh(design, psi, sign, n_grid, cs, grid)
         comp, label = _compliance(compliance, compliance_of, design, E_MPa, mesh)
         rows.append((mesh.gap, mesh.arm, comp))
         labels.append(label)

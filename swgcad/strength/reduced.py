@@ -24,18 +24,18 @@ largest load the root takes at S_min on a tooth (exact inverse,
 teeth close).  The largest tooth load has no cheap proxy that holds: the envelope CS's
 zero-clearance zone collapses from ~55 teeth to 2–6 across the space, and the log-linear proxy of
 F_max per N·m at 1 N·m fitted here errs by ~64 % rms and scales linearly; :class:`ReducedStrength`
-uses the load sharing itself by default (``load="exact"``, ~0.4 s).  The rim (Goodman, steady
-shear) and the root (Goodman and first-cycle yield) ratings are closed forms of :mod:`~.fatigue`
-and :mod:`~.rating`.
+uses the load sharing itself by default (``load="exact"``, ~3 ms on the optimizer's clearance
+grid).  The rim (Goodman, steady shear) and the root (Goodman and first-cycle yield) ratings are
+closed forms of :mod:`~.fatigue` and :mod:`~.rating`.
 """
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ..geometry._frozen import deep_frozen
 from ..params import FILLET_MIN, Design, real_number
 from .materials import Material, material
 
@@ -230,6 +231,16 @@ class ReducedModel:
     rho_min: float
     record: Mapping[str, Any] = field(default_factory=dict)
 
+    @cached_property
+    def frozen_record(self) -> Mapping[str, Any]:
+        """``record``, deeply read-only, made once: what every rating's settings carry."""
+        return deep_frozen(self.record)
+
+    @cached_property
+    def fillet_z_max(self) -> float:
+        """The largest scaled fillet input of the fit sample (the fit domain's upper fillet)."""
+        return max(p[6] for p in self.centers)
+
     def as_dict(self) -> dict[str, Any]:
         return {"branches": {k: list(v) for k, v in self.branches.items()}, "z_lo": list(self.z_lo),
                 "z_hi": list(self.z_hi), "centers": [list(c) for c in self.centers],
@@ -322,8 +333,7 @@ def in_fit_domain(design: Design, fillet_coeff: float | None = None, model: Redu
     if not c > 0:
         raise ParameterError("fillets.fs_root", c, "a root fillet > 0 (use --fillets auto)")
     z = residual_inputs(design, c, model)
-    z_fillet_max = max(p[6] for p in model.centers)
-    return bool(c >= model.rho_min and z[6] <= z_fillet_max + 1e-9 and np.all(z[:6] >= -1e-9)
+    return bool(c >= model.rho_min and z[6] <= model.fillet_z_max + 1e-9 and np.all(z[:6] >= -1e-9)
                 and np.all(z[:6] <= 1 + 1e-9))  # fmt: skip
 
 
@@ -336,11 +346,12 @@ def reduced_max_load_per_Nm(design: Design, model: ReducedModel = REDUCED_MODEL)
     return math.exp(f[0] + sum(ci * xi for ci, xi in zip(f[1:], _variables(design)))) * 1000 / design.r_m
 
 
-def _exact_load_sharing(design: Design, mat: Material, n_psi: int) -> Any:
+def _exact_load_sharing(design: Design, mat: Material, n_psi: int, grid: Any = None) -> Any:
     from ..meshing.cs import cs_curve
     from .loadshare import load_sharing
 
-    return load_sharing(design, 1.0, n_psi=n_psi, E_MPa=mat.E_MPa, cs=cs_curve(design), psi_span="pitch")
+    cs = cs_curve(design) if grid is None else grid.cs
+    return load_sharing(design, 1.0, n_psi=n_psi, E_MPa=mat.E_MPa, cs=cs, psi_span="pitch", grid=grid)
 
 
 @dataclass(frozen=True)
@@ -375,14 +386,22 @@ def _rim_extremes(design: Design, mat: Material) -> tuple[float, float]:
 
 def reduced_rating(design: Design, mat: Material | str = "4340", s_min: float = 1.5, *,
                    fillet_coeff: float | None = None, load: str = "proxy", n_psi: int = 12,
-                   model: ReducedModel = REDUCED_MODEL) -> ReducedRating:  # fmt: skip
+                   model: ReducedModel = REDUCED_MODEL, grid: Any = None) -> ReducedRating:  # fmt: skip
     """The drive's rated torque, the lower of the rim (:func:`~.fatigue.rated_torque`, Goodman,
     steady shear) and the tooth root (:func:`~.rating.tooth_root_rating`, Goodman and
     first-cycle yield), both in closed form instead of bisection; k from
     :func:`reduced_root_stress`; the root's torque from the largest tooth load it takes, by
     :func:`reduced_max_load_per_Nm` (``load="proxy"``, linear, µs) or by the load sharing itself
-    at ``n_psi`` WG angles over one phase period, exactly inverted (``load="exact"``, ~0.4 s), on
-    the tooth with the fillet rated (``fillet_coeff``, else the design's own)."""
+    at ``n_psi`` WG angles over one phase period, exactly inverted (``load="exact"``), with the
+    root stress of the fillet rated (``fillet_coeff``, else the design's own).
+
+    The load sharing reads the clearance of the tooth as designed — the one the backlash sees:
+    the teeth touch on their flanks, and a fillet assumed for the stress (``fillet_coeff``, an
+    upper bound where it is the largest that fits the tooth space) does not move those contacts;
+    where it would cut into the CS tip's path (3 of 11 random designs), the contact it made was
+    not one the drive has.  ``grid``: that clearance, the design's
+    :func:`~swgcad.analysis.backlash.flank_grid`, if already computed (the optimizer's objective
+    passes the backlash's: the whole rating is then ~3 ms, ~0.2–0.6 s without)."""
     from .fatigue import endurance_limit
 
     mt = material(mat)
@@ -408,15 +427,16 @@ def reduced_rating(design: Design, mat: Material | str = "4340", s_min: float = 
         F1 = reduced_max_load_per_Nm(design, model)
         root = F_allow / F1
     else:
-        # the clearance of the tooth rated: with the fillet it is rated with (one clearance)
-        rated = design if fillet_coeff is None else design.with_(**{"fillets.fs_root": float(fillet_coeff)})
-        ls = _exact_load_sharing(rated, mt, n_psi)
+        # the clearance of the tooth as designed (the backlash's one clearance), see the docstring
+        ls = _exact_load_sharing(design, mt, n_psi, grid)
         root = ls.torque_at_max_load(F_allow) if F_allow > 0 else 0.0
         F1 = F_allow / root if root > 0 else ls.max_load_N  # the secant at the rated torque
     settings = {"model": "swgcad.strength.reduced", "load": load, "n_psi": n_psi if load == "exact" else None,
                 "psi_span": "pitch" if load == "exact" else None,
+                "n_grid": ls.settings["n_grid"] if ls is not None else None,
+                "contact_on": "the tooth as designed (its own fillet)" if load == "exact" else None,
                 "fillet_coeff": design.fillets.fs_root if fillet_coeff is None else fillet_coeff,
-                "in_fit_domain": in_fit_domain(design, fillet_coeff, model), "fit": copy.deepcopy(dict(model.record))}  # fmt: skip
+                "in_fit_domain": in_fit_domain(design, fillet_coeff, model), "fit": model.frozen_record}  # fmt: skip
     return ReducedRating(min(rim, root), rim, root, k, F1, A, B, "tooth root" if root < rim else "rim", settings, ls)
 
 
@@ -436,7 +456,8 @@ class ReducedStrength:
         which also keeps a clearance margin to the CS) or a coefficient (× m, clamped to the
         largest that fits)
     load : "exact" (default, the load sharing at ``n_psi`` WG angles over one tooth phase period,
-        2π/z2 or π/z2 for an odd z1, ~0.4 s) or "proxy" (µs, large error)
+        2π/z2 or π/z2 for an odd z1: ~3 ms on the optimizer's clearance grid, ~0.2–0.6 s with
+        the grid computed here) or "proxy" (µs, large error)
     bearing : the WG bearing whose L10 life also rates the drive, as ``swgcad strength`` does
         (:func:`~.bearing.wg_bearing_rating` on the same load sharing, a few ms more): "auto"
         (default: the largest series-18 bearing in the FS bore), a name of
@@ -468,23 +489,27 @@ class ReducedStrength:
             return None
         from ..analysis.fillets import _largest_fitting
 
-        hi = 0.999 * _largest_fitting(design) / design.m
+        hi = 0.999 * _largest_fitting(design, rtol=1e-6) / design.m  # 0.999 of it: 1e-6 is ample
         return hi if self.fillet == "fit" else min(float(self.fillet), hi)
 
-    def __call__(self, design: Design) -> float:
+    def __call__(self, design: Design, grid: Any = None) -> float:
+        """The rated torque of ``design``, N·m; ``grid``: its clearance
+        (:func:`~swgcad.analysis.backlash.flank_grid`), if the caller has it (the optimizer's
+        objective shares the backlash's), else computed here (~0.2–0.6 s)."""
         coeff = self.fillet_coeff(design)
-        r = reduced_rating(design, self.mat, self.s_min, fillet_coeff=coeff, load=self.load, n_psi=self.n_psi)
+        r = reduced_rating(design, self.mat, self.s_min, fillet_coeff=coeff, load=self.load, n_psi=self.n_psi,
+                           grid=grid)  # fmt: skip
         if self.bearing == "none":
             return r.torque_Nm
-        from .bearing import wg_bearing_rating
+        from .bearing import life_rated_torque, wg_bearing
 
-        rated = design if coeff is None else design.with_(**{"fillets.fs_root": float(coeff)})
-        wg = wg_bearing_rating(rated, r.load_sharing, bearing=self.bearing, n_rpm=self.speed_rpm,
-                               life_hours=self.bearing_life_h, curve=False)  # fmt: skip
-        return min(r.torque_Nm, wg["rated_torque_Nm"])
+        # the torque the bearing's life rates, as wg_bearing_rating's (tests), without its record
+        C = wg_bearing(design, self.bearing).C_N
+        life_T = life_rated_torque(design, r.load_sharing, C, self.speed_rpm, self.bearing_life_h, rtol=1e-6)
+        return min(r.torque_Nm, life_T)
 
     def describe(self) -> dict[str, Any]:
         return {"criterion": "swgcad.strength.reduced.ReducedStrength", "material": self.mat, "s_min": self.s_min,
                 "fillet": self.fillet, "load": self.load, "n_psi": self.n_psi, "bearing": self.bearing,
                 "speed_rpm": self.speed_rpm, "bearing_life_h": self.bearing_life_h,
-                "fit": copy.deepcopy(dict(REDUCED_MODEL.record))}  # fmt: skip
+                "fit": REDUCED_MODEL.frozen_record}  # fmt: skip
