@@ -196,6 +196,46 @@ class RootFillet:
     root_radius: float
 
 
+def _fillet_centre(g: DcaGeometry, r_m: float, radius: float) -> tuple[float, float, tuple[float, ...] | None]:
+    """(b, h², centre) of a root fillet of ``radius`` (see :func:`root_fillet`): b = ρ_f − r, h²
+    the squared half-chord of the two circles its centre lies on, and (Px, Py, R_root,
+    root_angle, cos θ, sin θ), or None where the centre does not exist (b ≤ 0 or h² < 0)."""
+    G = (0.0, -r_m)
+    R_root = math.hypot(g.D[0], r_m + g.D[1])
+    a, b = R_root + radius, g.rho_f - radius
+    if not b > 0:
+        return b, -math.inf, None
+    dx, dy = g.O_f[0] - G[0], g.O_f[1] - G[1]
+    dist = math.hypot(dx, dy)
+    # intersection of circle(G, a) and circle(O_f, b)
+    along = (a * a - b * b + dist * dist) / (2 * dist)
+    h2 = a * a - along * along
+    if h2 < 0:
+        return b, h2, None
+    h = math.sqrt(h2)
+    ux, uy = dx / dist, dy / dist
+    cands = [(G[0] + along * ux + sgn * h * -uy, G[1] + along * uy + sgn * h * ux) for sgn in (1.0, -1.0)]
+    P = min(cands, key=lambda p: math.atan2(p[0] - G[0], p[1] - G[1]))
+    root_angle = math.atan2(P[0] - G[0], P[1] - G[1])
+    return b, h2, (P[0], P[1], R_root, root_angle, (g.O_f[0] - P[0]) / b, (g.O_f[1] - P[1]) / b)
+
+
+def root_fillet_margin(g: DcaGeometry, r_m: float, z: int, radius: float) -> float:
+    """How far a root fillet of ``radius`` mm is from its largest: ≥ 0 exactly where
+    :func:`root_fillet`'s limits that fall as the radius grows hold — the least of θ − δ, π/z −
+    the root-land angle (rad, with root_fillet's 1e-12 allowance), h²/ρ_f² and (ρ_f − r)/ρ_f,
+    each continuous where it is defined, the last two also where the others are not; < 0 at
+    r ≥ ρ_f.  Its other limit, θ ≤ θ_D, bounds the radius from below (θ falls from θ_D as r
+    grows from 0) and is not in it.  For a root finder on the largest fillet that fits."""
+    b, h2, c = _fillet_centre(g, r_m, radius)
+    if not b > 0:
+        return b / g.rho_f - 1e-16
+    if c is None:
+        return h2 / g.rho_f**2
+    theta = math.atan2(c[5], c[4])
+    return min(theta - g.delta, math.pi / z * (1 + 1e-12) - c[3], h2 / g.rho_f**2, b / g.rho_f)
+
+
 def root_fillet(g: DcaGeometry, r_m: float, z: int, radius: float, *, why: bool = True) -> RootFillet | str:
     """The root fillet of ``radius`` mm on this tooth, or why it does not fit (a sentence).
 
@@ -204,32 +244,20 @@ def root_fillet(g: DcaGeometry, r_m: float, z: int, radius: float, *, why: bool 
     two such points the one nearer the tooth (smaller angle about G).  It fits when it touches
     the concave arc between C and D (δ ≤ θ ≤ θ_D) and the root circle before the tooth-space
     axis (angle ≤ π/z; equal is a full-round root).  ``why=False`` returns "" in place of the
-    sentence (a bisection on the radius asks only whether it fits).
+    sentence (a search on the radius asks only whether it fits).
     """
-    G = (0.0, -r_m)
-    R_root = math.hypot(g.D[0], r_m + g.D[1])
-    a, b = R_root + radius, g.rho_f - radius
+    b, _, c = _fillet_centre(g, r_m, radius)
     if not b > 0:
         return "" if not why else f"a root fillet radius below the concave arc radius rho_f = {g.rho_f:.6g} mm"
-    dx, dy = g.O_f[0] - G[0], g.O_f[1] - G[1]
-    dist = math.hypot(dx, dy)
-    # intersection of circle(G, a) and circle(O_f, b)
-    along = (a * a - b * b + dist * dist) / (2 * dist)
-    h2 = a * a - along * along
-    if h2 < 0:
+    if c is None:
         return (
             ""
             if not why
             else "a root fillet that touches both the concave arc and the root circle (the circles do not meet)"
         )
-    h = math.sqrt(h2)
-    ux, uy = dx / dist, dy / dist
-    cands = [(G[0] + along * ux + sgn * h * -uy, G[1] + along * uy + sgn * h * ux) for sgn in (1.0, -1.0)]
-    P = min(cands, key=lambda p: math.atan2(p[0] - G[0], p[1] - G[1]))
-    root_angle = math.atan2(P[0] - G[0], P[1] - G[1])
-    on_root = (G[0] + R_root * math.sin(root_angle), G[1] + R_root * math.cos(root_angle))
-    nx, ny = (g.O_f[0] - P[0]) / b, (g.O_f[1] - P[1]) / b  # (cos θ, sin θ) of the concave arc there
-    theta = math.atan2(ny, nx)
+    Px, Py, R_root, root_angle, nx, ny = c
+    on_root = (R_root * math.sin(root_angle), -r_m + R_root * math.cos(root_angle))
+    theta = math.atan2(ny, nx)  # (cos θ, sin θ) = (nx, ny): the concave arc's direction there
     on_flank = (g.O_f[0] - g.rho_f * nx, g.O_f[1] - g.rho_f * ny)
     if theta < g.delta:
         return "" if not why else (f"a root fillet that ends on the concave arc (theta >= delta); a radius of {radius:.6g} mm climbs "
@@ -240,5 +268,5 @@ def root_fillet(g: DcaGeometry, r_m: float, z: int, radius: float, *, why: bool 
         return "" if not why else (f"a root fillet that fits the tooth space: a radius of {radius:.6g} mm crosses the tooth-space axis "
                 f"(root land angle {math.degrees(root_angle):.4g} deg > pi/z = {math.degrees(math.pi / z):.4g} deg)")  # fmt: skip
     s = g.l2 + g.rho_f * (theta - g.delta)
-    return RootFillet(radius=radius, center=P, on_root=on_root, on_flank=on_flank, theta=theta, s=s,
+    return RootFillet(radius=radius, center=(Px, Py), on_root=on_root, on_flank=on_flank, theta=theta, s=s,
                       root_angle=root_angle, root_radius=R_root)  # fmt: skip

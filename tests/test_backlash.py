@@ -247,3 +247,22 @@ def test_j_left_on_the_grid_is_the_left_flank_posed_there():
     assert np.max(np.abs(b.j_left[pick][near] - ref[near])) <= 1e-5
     # and it is not the right flank's: the two differ by micrometres at the same φ1
     assert np.max(np.abs(b.j_left[pick][near] - b.j_right[pick][near])) > 5e-3
+
+
+def test_the_grid_keeps_the_outline_it_measured_on_and_a_foreign_outline_is_refused():
+    from swgcad.analysis.backlash import flank_grid
+    from swgcad.analysis.outlines import FsOutline
+    from swgcad.errors import ParameterError
+    from swgcad.tolerances import tolerances
+
+    d = preset("paper-optimized")
+    cs = cs_curve(d)
+    g = flank_grid(d, cs, 61)
+    tooth = g.outline.tooth
+    assert tooth.geometry == flex_tooth(d).geometry
+    kin = kinematics(d)
+    j, u = flank_clearance(kin, tooth, cs, g.phi1, tolerances(d), outline=g.outline)
+    np.testing.assert_array_equal(j, g.j_mm)
+    np.testing.assert_array_equal(u, g.u_mm)
+    with pytest.raises(ParameterError, match="outline"):
+        flank_clearance(kin, flex_tooth(d), cs, g.phi1, tolerances(d), outline=FsOutline(flex_tooth(d)))

@@ -277,3 +277,83 @@ def test_a_fillet_below_the_least_is_refused_not_degenerate():
         PAPER.with_(**{"fillets.fs_root": 1e-200})
     with pytest.raises(ParameterError, match=r"fillets\.cs_tip.*at least"):
         PAPER.with_(**{"fillets.cs_tip": 1e-5})
+
+
+def _bisected_largest(design, tol):
+    """The largest fitting fillet by plain bisection on root_fillet: the reference."""
+    g = design.geometry()
+    lo, hi = 0.0, g.rho_f
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if isinstance(root_fillet(g, design.r_m, design.gear.z_flex, mid), str) else (mid, hi)
+    return lo
+
+
+def _random_designs(n, seed):
+    from swgcad.strength.reduced_fit import sample_designs
+
+    return [PAPER, preset("paper-initial"), *sample_designs(PAPER, n, seed)]
+
+
+def test_the_fit_margin_is_non_negative_exactly_where_the_fillet_fits():
+    """root_fillet_margin ≥ 0 ⟺ root_fillet fits, over radii 0 … 1.05·ρ_f on random designs,
+    but for the limit θ ≤ θ_D it leaves out (it binds only at r → 0); ρ_f itself does not fit."""
+    from swgcad._dca import root_fillet_margin
+
+    seen = set()
+    for d in _random_designs(24, 31):
+        g, z = d.geometry(), d.gear.z_flex
+        for r in np.r_[np.linspace(0.0, 1.05 * g.rho_f, 301), g.rho_f]:
+            fit = root_fillet(g, d.r_m, z, r)
+            m = root_fillet_margin(g, d.r_m, z, r)
+            assert math.isfinite(m)
+            if isinstance(fit, str):
+                seen.add(fit.split(";")[0].split(":")[0][:40])
+                assert m < 0 or "concave side of the root corner D" in fit, (d.name, r, fit, m)
+            else:
+                assert m >= 0, (d.name, r, m)
+    assert len(seen) >= 2  # more than one limit was met on the way
+
+
+@pytest.mark.parametrize("rtol", [1e-6, 1e-12])
+def test_the_largest_fitting_fillet_is_the_bisections_and_fits(rtol):
+    """Brent on the margin gives the bisection's largest fillet to rtol·ρ_f (and 1e-11·ρ_f: the
+    fit's own conditions are that noisy at the boundary), from the side that fits."""
+    from swgcad.analysis.fillets import _largest_fitting
+
+    for d in _random_designs(12, 32):
+        g = d.geometry()
+        r = _largest_fitting(d, rtol)
+        ref = _bisected_largest(d, 1e-15 * g.rho_f)
+        assert not isinstance(root_fillet(g, d.r_m, d.gear.z_flex, r), str)
+        assert abs(r - ref) <= (rtol + 1e-11) * g.rho_f
+        assert isinstance(root_fillet(g, d.r_m, d.gear.z_flex, ref + (2 * rtol + 1e-10) * g.rho_f), str)
+
+
+def test_the_outlines_normals_are_the_exact_turned_tangent():
+    """points_normals: unit, outward (away from the tooth's material), the central difference of
+    points() to 1e-6 away from the joints, the chord's normal across the tip corner A."""
+    for d in (PAPER, PAPER.with_(**{"fillets.fs_root": 0.3})):
+        fs = FsOutline(flex_tooth(d))
+        u = np.linspace(0.0, fs.length, 4001)
+        p, n = fs.points_normals(u)
+        np.testing.assert_array_equal(p, fs.points(u))
+        np.testing.assert_allclose(np.hypot(n[:, 0], n[:, 1]), 1.0, atol=1e-14)
+        h = 1e-5 * fs.length
+        inner = (u > h) & (u < fs.length - h) & (np.abs(u[:, None] - fs.breaks).min(axis=1) > 2 * h)
+        t = fs.points(u[inner] + h) - fs.points(u[inner] - h)
+        t /= np.hypot(t[:, 0], t[:, 1])[:, None]
+        np.testing.assert_allclose(n[inner], np.stack([t[:, 1], -t[:, 0]], axis=1), atol=1e-6)
+        # outward: radially out of the gear on the root and tip lands (centre (0, −r_m) in S1),
+        # towards +x (the tooth space) on the right flank's line
+        seg = np.array(fs.labels)[fs.segment_of(u)]
+        radial = p - np.array([0.0, -d.r_m])
+        lands = np.isin(seg, ["root land", "tip land"])
+        assert np.all(np.einsum("ij,ij->i", n[lands], radial[lands]) > 0.999 * np.hypot(*radial[lands].T))
+        assert np.all(n[seg == "line", 0] > 0.5)
+        # the tip corner A: the chord across it
+        a = fs.breaks[-2]
+        c = fs.points(np.array([a + 1e-7 * fs.length])) - fs.points(np.array([a - 1e-7 * fs.length]))
+        c /= np.hypot(*c[0])
+        np.testing.assert_allclose(fs.normals(np.array([a]))[0], [c[0, 1], -c[0, 0]], atol=1e-12)
+        assert fs.points_normals(0.3)[1].shape == (2,)

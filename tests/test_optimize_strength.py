@@ -100,11 +100,14 @@ def test_three_objective_front_is_seeded_non_dominated_and_rates_with_the_criter
 
 
 @pytest.mark.slow
-def test_the_loops_clearance_grid_rates_within_5_percent_of_a_converged_grid():
-    """The criterion on the loop's 241 tooth positions against 5761 (within 0.1 % of 11521 on
-    the worst design here), the exact load sharing and the WG bearing included: 4.3 % on the
-    worst of these six (its bearing rating moves as a near-zero gap is resolved), under 1 % on
-    the median."""
+def test_the_loops_clearance_grid_rates_within_3_percent_of_a_converged_grid():
+    """The criterion on the loop's 721 tooth positions (the default) against 5761 (within 0.1 %
+    of 11521 on the worst design here), the exact load sharing and the WG bearing included:
+    2.6 % on the worst of these six, 0.07 % on the median (241 positions: 4.3 %, 0.9 %).  The
+    worst design's bearing rating moves with the tooth near the pitch point whose nearest
+    contact point changes between the concave and the convex arc, both within nm of touching
+    (README, "Reduced model and three objectives")."""
+    assert Objective(DesignSpace(BASE), strength=CRIT).strength_grid == 721
     from swgcad.analysis.backlash import flank_grid
     from swgcad.meshing.cs import cs_curve
     from swgcad.strength.reduced_fit import sample_designs
@@ -114,7 +117,7 @@ def test_the_loops_clearance_grid_rates_within_5_percent_of_a_converged_grid():
     for d in sample_designs(BASE, 6, 2026):
         d = d.with_(**{"analysis.n_profile": 300, "analysis.n_phi": 541})  # the loop's sampling
         cs = cs_curve(d)
-        errors.append(crit(d, grid=flank_grid(d, cs, 241)) / crit(d, grid=flank_grid(d, cs, 5761)) - 1)
+        errors.append(crit(d, grid=flank_grid(d, cs, 721)) / crit(d, grid=flank_grid(d, cs, 5761)) - 1)
     errors = np.abs(errors)
-    assert errors.max() <= 0.05
-    assert np.median(errors) <= 0.01
+    assert errors.max() <= 0.03
+    assert np.median(errors) <= 0.005

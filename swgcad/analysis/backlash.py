@@ -213,7 +213,8 @@ class FlankGrid:
     @cached_property
     def nodes(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The nearest FS point of each grid position and its outward normal, (n_grid, 2) each, S1."""
-        return readonly(self.outline.points(self.u_mm)), readonly(self.outline.normals(self.u_mm))
+        xy, n = self.outline.points_normals(self.u_mm)
+        return readonly(xy), readonly(n)
 
     def checked(self, design: Design, cs: CsCurve | None, n_grid: int | None = None) -> FlankGrid:
         """This grid, if it was computed for ``design`` against ``cs`` (None: the design's own
@@ -240,8 +241,11 @@ def flank_grid(design: Design, cs: CsCurve, n_grid: int = 721) -> FlankGrid:
     phi_lo, phi_hi = (float(v) for v in kin.phi(np.array([lo, hi])))
     phi_grid = np.linspace(phi_lo, phi_hi, n_grid)
     phi1 = kin.phi1_of_phi(phi_grid)
-    j_r, u_r = flank_clearance(kin, tooth, cs, phi1, tolerances(design))
-    return FlankGrid((lo, hi), phi_grid, phi1, j_r, u_r, design, cs)
+    outline = FsOutline(tooth)
+    j_r, u_r = flank_clearance(kin, tooth, cs, phi1, tolerances(design), outline=outline)
+    grid = FlankGrid((lo, hi), phi_grid, phi1, j_r, u_r, design, cs)
+    grid.__dict__["outline"] = outline  # the outline the clearance was measured on (cached_property's slot)
+    return grid
 
 
 def backlash(design: Design, *, cs: CsCurve | None = None, n_psi: int = 360, n_grid: int = 721,

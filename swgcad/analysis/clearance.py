@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import SwgcadError
+from ..errors import ParameterError, SwgcadError
 from ..geometry.frames import apply_pose, invert_pose
 from ..geometry.profile import FlexTooth
 from ..meshing.cs import CsCurve
@@ -120,9 +120,9 @@ class _Result:
 
 
 def _right_half(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: NDArray[np.float64], tol: Tolerances,
-                n_refine: int = 5, n_basins: int = 3) -> _Result:  # fmt: skip
+                n_refine: int = 5, n_basins: int = 3, fs: FsOutline | None = None) -> _Result:  # fmt: skip
     phi1 = np.atleast_1d(np.asarray(phi1, dtype=float))
-    fs = FsOutline(tooth)
+    fs = FsOutline(tooth) if fs is None else fs
     poly = _polyline(cs, tol)
     h = tol.fs_step_mm
     pose = kin.pose(phi1)
@@ -238,10 +238,13 @@ _PAIRS_PER_CHUNK = 500_000
 
 
 def flank_clearance(kin: Kinematics, tooth: FlexTooth, cs: CsCurve, phi1: NDArray[np.float64],
-                    tol: Tolerances) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+                    tol: Tolerances, *, outline: FsOutline | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
     """j_R(φ1): the right flank's signed clearance (module docstring), mm, and the arc length
-    along :class:`FsOutline` of its nearest FS point."""
-    r = _right_half(kin, tooth, cs, phi1, tol)
+    along :class:`FsOutline` of its nearest FS point; ``outline``: ``tooth``'s, if the caller
+    has it (else built here)."""
+    if outline is not None and outline.tooth is not tooth:
+        raise ParameterError("outline", "another tooth's", "the FsOutline of the tooth given")
+    r = _right_half(kin, tooth, cs, phi1, tol, fs=outline)
     return r.c, r.u
 
 

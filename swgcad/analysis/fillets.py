@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .._dca import root_fillet
+from .._dca import DcaGeometry, root_fillet, root_fillet_margin
 from ..errors import ParameterError
 from ..meshing.cs import CsCurve, cs_curve
 from ..meshing.kinematics import kinematics
@@ -88,14 +88,37 @@ def fs_root_fillet_clearance(design: Design, radius_mm: float, *, cs: CsCurve | 
     return float(min(fx[0], c.min())), float(x[0])
 
 
+_EPS4 = 4 * float(np.finfo(float).eps)  # brentq's least relative tolerance
+
+
 def _largest_fitting(design: Design, rtol: float = 1e-12) -> float:
-    """The largest root fillet radius (mm) that fits the tooth space (bisection on the fit, to
-    ``rtol`` of ρ_f: the radius resolution it is rounded down to is 1e-4·m)."""
+    """The largest root fillet radius (mm) that fits the tooth space, to ``rtol`` of ρ_f (the
+    radius resolution it is rounded down to is 1e-4·m): Brent's method on the fit's margin
+    (:func:`~swgcad._dca.root_fillet_margin`, continuous), stepped back to the side that fits;
+    a bisection on :func:`~swgcad._dca.root_fillet` itself if that does not fit."""
+    from scipy.optimize import brentq
+
     g = design.geometry()
-    lo, hi = 0.0, g.rho_f
+    r_m, z = design.r_m, design.gear.z_flex
+    tol = rtol * g.rho_f
+
+    def margin(r: float) -> float:
+        return root_fillet_margin(g, r_m, z, r)
+
+    if not margin(0.0) >= 0:  # pragma: no cover - a zero radius always fits a valid DCA tooth
+        return _bisected(g, r_m, z, 0.0, g.rho_f, rtol)
+    r = brentq(margin, 0.0, g.rho_f, xtol=0.5 * tol, rtol=_EPS4)
+    for lo in (r, r - 0.5 * tol, r - tol):  # the root is within xtol of r
+        if lo >= 0 and not isinstance(root_fillet(g, r_m, z, lo, why=False), str):
+            return max(lo, 0.0)
+    return _bisected(g, r_m, z, 0.0, g.rho_f, rtol)  # pragma: no cover - the margin is root_fillet's
+
+
+def _bisected(g: DcaGeometry, r_m: float, z: int, lo: float, hi: float, rtol: float) -> float:
+    """The largest radius in [lo, hi] that fits, by bisection on :func:`~swgcad._dca.root_fillet`."""
     while hi - lo > rtol * g.rho_f:
         mid = 0.5 * (lo + hi)
-        if isinstance(root_fillet(g, design.r_m, design.gear.z_flex, mid, why=False), str):
+        if isinstance(root_fillet(g, r_m, z, mid, why=False), str):
             hi = mid
         else:
             lo = mid

@@ -84,25 +84,51 @@ class FsOutline:
 
     def points(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         """Exact outline points at arc lengths ``u`` (any shape), (..., 2) mm in S1."""
+        return self._evaluate(u, False)[0]
+
+    def normals(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Outward unit normals (..., 2) in S1 at arc lengths ``u`` (:meth:`points_normals`)."""
+        return self.points_normals(u)[1]
+
+    def points_normals(self, u: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Points and outward unit normals (..., 2) in S1 at arc lengths ``u`` (the outline runs
+        from the tooth-space axis to the tooth axis with the material on its left): the exact
+        tangent turned clockwise by 90°; within 1e-7 of the length of a segment joint, the
+        chord across it (the bisector at a corner such as the tip corner A; the flank's own
+        joints are tangent)."""
+        u = np.asarray(u, dtype=float)
+        h = 1e-7 * self.length
+        joint = np.abs(u[..., None] - self.breaks[1:-1]).min(axis=-1, initial=np.inf) < h
+        uj = u[joint]
+        n = u.size
+        # one evaluation: the points, and the chord's ends across the joints
+        p, t = self._evaluate(np.concatenate([u.ravel(), np.clip(uj + h, 0.0, self.length),
+                                              np.clip(uj - h, 0.0, self.length)]), True)  # fmt: skip
+        pj = p[n:]
+        p, t = p[:n].reshape(*u.shape, 2), t[:n].reshape(*u.shape, 2)
+        t[joint] = pj[: len(uj)] - pj[len(uj) :]
+        t /= np.linalg.norm(t, axis=-1, keepdims=True)
+        return p, np.stack([t[..., 1], -t[..., 0]], axis=-1)
+
+    def _evaluate(self, u: NDArray[np.float64], tangents: bool) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Points at arc lengths ``u`` and (``tangents``) the unnormalised tangent along the
+        outline's direction, else an empty array."""
         a = self._arr
         u = np.asarray(u, dtype=float)
         k = self.segment_of(u)
         t = np.clip((u - self.breaks[k]) / np.maximum(a["length"][k], 1e-300), 0.0, 1.0)
         ang = a["a0"][k] + t * a["sweep"][k]
-        arc = np.stack([a["cx"][k] + a["rho"][k] * np.cos(ang), a["cy"][k] + a["rho"][k] * np.sin(ang)], axis=-1)
-        lin = np.stack([a["p0x"][k] + t * (a["p1x"][k] - a["p0x"][k]), a["p0y"][k] + t * (a["p1y"][k] - a["p0y"][k])],
-                       axis=-1)  # fmt: skip
-        return np.where((a["kind"][k] == 0)[..., None], arc, lin)
-
-    def normals(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Outward unit normals (..., 2) in S1 at arc lengths ``u`` (the outline runs from the
-        tooth-space axis to the tooth axis with the material on its left): the central
-        difference of :meth:`points` over 1e-7 of the length, turned clockwise by 90°."""
-        h = 1e-7 * self.length
-        u = np.asarray(u, dtype=float)
-        t = self.points(np.clip(u + h, 0.0, self.length)) - self.points(np.clip(u - h, 0.0, self.length))
-        t /= np.linalg.norm(t, axis=-1, keepdims=True)
-        return np.stack([t[..., 1], -t[..., 0]], axis=-1)
+        c, s = np.cos(ang), np.sin(ang)
+        rho, is_arc = a["rho"][k], (a["kind"][k] == 0)
+        dx, dy = a["p1x"][k] - a["p0x"][k], a["p1y"][k] - a["p0y"][k]
+        px = np.where(is_arc, a["cx"][k] + rho * c, a["p0x"][k] + t * dx)
+        py = np.where(is_arc, a["cy"][k] + rho * s, a["p0y"][k] + t * dy)
+        if not tangents:
+            return np.stack([px, py], axis=-1), np.empty(0)
+        sw = np.sign(a["sweep"][k])
+        tx = np.where(is_arc, -sw * s, dx)
+        ty = np.where(is_arc, sw * c, dy)
+        return np.stack([px, py], axis=-1), np.stack([tx, ty], axis=-1)
 
     def samples(self, step: float) -> NDArray[np.float64]:
         """Arc lengths with every segment end included and no step above ``step``, mm."""

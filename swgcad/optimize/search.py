@@ -124,9 +124,11 @@ class Objective:
         torque, N·m, such as :class:`swgcad.strength.reduced.ReducedStrength`; ``grid`` is the
         design's one clearance (:func:`swgcad.analysis.backlash.flank_grid`) that the backlash
         also reads, computed once per evaluation on ``strength_grid`` tooth positions (121
-        without a criterion; the criterion's rating on 241 is within 4.3 % (median 0.9 %) of
-        a converged grid, 5761, on 16 random designs; on 721 within 2.6 %, but the grid takes
-        0.17 s against 0.07 s; tests/test_optimize_strength.py)
+        without a criterion).  721 by default, the load sharing's own: on 16 random designs the
+        criterion there is within 2.6 % of 5761 positions (median 0.1 %), on 241 within 4.3 %
+        (median 0.9 %) at 0.07 s a grid instead of 0.17 s; the front's best torques, chosen by
+        the loop, stood 2.5 % above their rating on 2881 with 721 and 7.5 % with 241 (measured
+        2026-12-23, README; six of the designs are checked in tests/test_optimize_strength.py)
     """
 
     space: DesignSpace
@@ -141,7 +143,7 @@ class Objective:
     strength: Callable[..., float] | None = None
     weight_torque: float = 0.0
     torque_ref_Nm: float = 100.0
-    strength_grid: int = 241
+    strength_grid: int = 721
 
     def __post_init__(self) -> None:
         if self.strength is not None and not _takes_grid(self.strength):

@@ -24,7 +24,7 @@ largest load the root takes at S_min on a tooth (exact inverse,
 teeth close).  The largest tooth load has no cheap proxy that holds: the envelope CS's
 zero-clearance zone collapses from ~55 teeth to 2–6 across the space, and the log-linear proxy of
 F_max per N·m at 1 N·m fitted here errs by ~64 % rms and scales linearly; :class:`ReducedStrength`
-uses the load sharing itself by default (``load="exact"``, ~3 ms on the optimizer's clearance
+uses the load sharing itself by default (``load="exact"``, ~2 ms on the optimizer's clearance
 grid).  The rim (Goodman, steady shear) and the root (Goodman and first-cycle yield) ratings are
 closed forms of :mod:`~.fatigue` and :mod:`~.rating`.
 """
@@ -401,7 +401,7 @@ def reduced_rating(design: Design, mat: Material | str = "4340", s_min: float = 
     where it would cut into the CS tip's path (3 of 11 random designs), the contact it made was
     not one the drive has.  ``grid``: that clearance, the design's
     :func:`~swgcad.analysis.backlash.flank_grid`, if already computed (the optimizer's objective
-    passes the backlash's: the whole rating is then ~3 ms, ~0.2–0.6 s without)."""
+    passes the backlash's: the whole rating is then ~2 ms, ~0.2–0.6 s without)."""
     from .fatigue import endurance_limit
 
     mt = material(mat)
@@ -456,7 +456,7 @@ class ReducedStrength:
         which also keeps a clearance margin to the CS) or a coefficient (× m, clamped to the
         largest that fits)
     load : "exact" (default, the load sharing at ``n_psi`` WG angles over one tooth phase period,
-        2π/z2 or π/z2 for an odd z1: ~3 ms on the optimizer's clearance grid, ~0.2–0.6 s with
+        2π/z2 or π/z2 for an odd z1: ~2 ms on the optimizer's clearance grid, ~0.2–0.6 s with
         the grid computed here) or "proxy" (µs, large error)
     bearing : the WG bearing whose L10 life also rates the drive, as ``swgcad strength`` does
         (:func:`~.bearing.wg_bearing_rating` on the same load sharing, a few ms more): "auto"
