@@ -382,3 +382,36 @@ def test_capped_loads_are_the_loads_below_the_cap():
     assert len(cl.rows) < np.isfinite(r.gap_mm).sum()  # teeth that close above the cap are left out
     with pytest.raises(ParameterError, match="cap"):
         cl.loads(61.0)
+
+
+@pytest.mark.parametrize("T", [40.0, -25.0])
+@pytest.mark.parametrize(
+    "design", [SIZE20, SIZE20.with_(**{"gear.z_flex": 199, "gear.z_circ": 201})], ids=["even", "odd"]
+)
+def test_every_teeths_gap_is_the_clearance_at_its_own_angle(design, T):
+    """Every column, the copied lobe of an even ring included: the gap is the grid's clearance
+    interpolated at the tooth's own φ (−φ for the left flank), ≥ 0, +inf outside the window."""
+    from swgcad.analysis.backlash import flank_grid
+    from swgcad.meshing.cs import cs_curve
+
+    grid = flank_grid(design, cs_curve(design), 241)
+    r = load_sharing(design, T, n_psi=12, psi_span="pitch", grid=grid)
+    p = r.phi if T > 0 else -r.phi
+    inside = (p >= grid.phi[0]) & (p <= grid.phi[-1])
+    assert inside.sum() > 0.2 * inside.size
+    np.testing.assert_array_equal(r.gap_mm[~inside], np.inf)
+    np.testing.assert_allclose(r.gap_mm[inside], np.maximum(np.interp(p[inside], grid.phi, grid.j_mm), 0.0),
+                               rtol=0, atol=1e-15)  # fmt: skip
+
+
+def test_the_row_by_row_theta_is_the_batched():
+    """_theta_of row by row (the torque sets above 2**20 entries) equals its batched form."""
+    r = load_sharing(SIZE20, 40.0, n_psi=12, psi_span="pitch", n_grid=241)
+    bp = ls._breakpoints(r.gap_mm, r.arm_mm, r.compliance_mm_per_N)
+    W, Z = bp.K.shape
+    T = np.linspace(0.0, 3e5, (1 << 20) // (W * Z) + 50)  # above the batched size
+    T = np.r_[T, bp.M[np.isfinite(bp.M)][:40]]  # and at breakpoints
+    rows = ls._theta_of(bp, T)
+    batched = np.concatenate([ls._theta_of(bp, T[i : i + 64]) for i in range(0, len(T), 64)], axis=1)
+    np.testing.assert_allclose(rows, batched, rtol=1e-14, atol=0)
+    assert np.all(np.diff(rows, axis=1)[:, : len(T) - 41] > 0)  # θ grows with T

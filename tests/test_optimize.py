@@ -84,3 +84,21 @@ def test_cli_optimize_bad_weights(capsys):
         main(["optimize", "--preset", "paper-initial", "--weights", "0.7"])
     assert e.value.code == 2
     assert "two numbers" in capsys.readouterr().err
+
+
+def test_the_g2_objective_checks_interference_against_the_filleted_cs():
+    """J is g2, the bare envelope's; the interference constraint reads the CS the design has. A
+    CS root fillet of 0.1·m with no allowance cuts into the FS tip's path (j_min −0.43 µm against
+    the filleted CS, −0.0009 µm against the bare envelope): infeasible, as the analysis says."""
+    from swgcad.analysis.backlash import backlash
+    from swgcad.meshing.cs import cs_curve
+
+    base = preset("paper-optimized").with_(**{"fillets.cs_root": 0.1})
+    ob = Objective(DesignSpace(base))
+    assert ob.resolved_metric == "g2"
+    e = ob.evaluate(ob.space.x0())
+    assert not e.feasible and "interference" in e.reason
+    d = base.with_(**{"analysis.n_profile": 300, "analysis.n_phi": 541})
+    assert backlash(d, cs=cs_curve(d), n_psi=90, n_grid=121, detail=False).j_min < -1e-4
+    plain = Objective(DesignSpace(preset("paper-optimized"))).evaluate(ob.space.x0())
+    assert plain.feasible

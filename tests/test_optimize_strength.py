@@ -71,12 +71,44 @@ def test_the_criterion_reads_the_one_clearance_grid_the_backlash_reads(objective
     assert [g.n_grid for g in made] == [121]
 
 
-def test_a_criterion_without_the_grid_keyword_is_refused():
-    with pytest.raises(ParameterError, match="grid"):
-        Objective(DesignSpace(BASE), strength=lambda design: 1.0)
+def test_a_criterion_without_the_grid_keyword_is_called_without_one(monkeypatch):
+    """A plain design -> torque criterion is called as criterion(design); the backlash keeps its
+    121 positions for it.  Bad strength_grid values are refused."""
+    import importlib
+
+    bl = importlib.import_module("swgcad.analysis.backlash")
+    made = []
+    real = bl.flank_grid
+    monkeypatch.setattr(bl, "flank_grid", lambda *a, **k: made.append(real(*a, **k)) or made[-1])
+    seen = []
+    e = Objective(DesignSpace(BASE), strength=lambda design: seen.append(design) or 7.0).evaluate(
+        DesignSpace(BASE).x0()
+    )
+    assert e.torque_Nm == 7.0 and len(seen) == 1
+    assert [g.n_grid for g in made] == [121]
+    with pytest.raises(ParameterError, match="strength"):
+        Objective(DesignSpace(BASE), strength=3.0)
     for bad in (20, 0, 2.5, float("nan"), True):
         with pytest.raises(ParameterError, match="strength_grid"):
             Objective(DesignSpace(BASE), strength=CRIT, strength_grid=bad)
+
+
+@pytest.mark.parametrize("fillets", [{}, {"fillets.cs_tip": 0.1, "fillets.cs_root": 0.1}], ids=["bare", "cs-fillets"])
+def test_the_loop_rates_against_the_designs_own_cs_as_the_criterion_alone_does(fillets):
+    """metric g2 measures J against the bare envelope; the criterion still rates the drive
+    against the design's own CS (here its CS fillets), the number it gives called alone (before
+    the fix the loop's was 2.5 % lower with these fillets)."""
+    from swgcad.analysis.backlash import flank_grid
+    from swgcad.meshing.cs import cs_curve
+
+    crit = ReducedStrength(bearing="none")
+    ob = Objective(DesignSpace(BASE.with_(**fillets)), strength=crit)
+    assert ob.resolved_metric == "g2"
+    x = ob.space.x0()
+    d = ob.space.design(x).with_(**{"analysis.n_profile": 300, "analysis.n_phi": 541})
+    alone = crit(d, grid=flank_grid(d, cs_curve(d), ob.strength_grid))
+    assert ob.evaluate(x).torque_Nm == pytest.approx(alone, rel=1e-12)
+    assert alone == pytest.approx(crit(d), rel=1e-12)  # its own grid: the same 721 positions
 
 
 @pytest.mark.slow

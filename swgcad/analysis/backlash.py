@@ -217,8 +217,9 @@ class FlankGrid:
         return readonly(xy), readonly(n)
 
     def checked(self, design: Design, cs: CsCurve | None, n_grid: int | None = None) -> FlankGrid:
-        """This grid, if it was computed for ``design`` against ``cs`` (None: the design's own
-        CS definition) on ``n_grid`` positions (None: any); else a ParameterError saying which."""
+        """This grid, if it was computed for ``design`` against ``cs`` (None: whichever CS the
+        grid was computed against, not checked — the caller vouches that it is the one meant)
+        on ``n_grid`` positions (None: any); else a ParameterError saying which."""
         if self.design != design:
             raise ParameterError("grid", "of another design", f"a FlankGrid of this design ({design.name})")
         if cs is not None and cs is not self.cs:

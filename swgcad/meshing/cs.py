@@ -199,9 +199,10 @@ def dca_curve(design: Design, tooth: Tooth | None = None, n: int = 1200) -> CsCu
     return _curve_from_flank(flank[order], float(R.min()), float(R.max()), g2.z_circ, settings)
 
 
-def cs_curve(design: Design) -> CsCurve:
+def cs_curve(design: Design, *, solved: Any = None) -> CsCurve:
     """The CS ``design.analysis`` says to measure against (``envelope`` or ``dca``; anything else
-    is a :class:`ParameterError`), with the design's CS fillets (:func:`filleted`)."""
+    is a :class:`ParameterError`), with the design's CS fillets (:func:`filleted`); ``solved``:
+    the design's conjugate solve (:func:`~swgcad.meshing.conjugate.solve`), if the caller has it."""
     kind = check_choice("analysis.cs_definition", design.analysis.cs_definition, CS_KINDS)
     if kind == "dca":
         c = dca_curve(design)
@@ -216,8 +217,10 @@ def cs_curve(design: Design) -> CsCurve:
             from .conjugate import solve
 
             a = design.analysis.flank_allowance_um
-            return filleted(curve_from_solve(solve(design)), design, allowance_mm=a * 1e-3)
-        return envelope_curve(design)
+            return filleted(
+                curve_from_solve(solve(design) if solved is None else solved), design, allowance_mm=a * 1e-3
+            )
+        return envelope_curve(design, solved)
     raise ParameterError("analysis.cs_definition", kind, "one of " + ", ".join(map(repr, CS_KINDS)))  # pragma: no cover
 
 

@@ -120,15 +120,16 @@ class Objective:
     min_top_land : minimum FS top land and CS tip thickness, × m
     fast : solver sampling used inside the loop (n_profile, n_phi); the result is re-analysed
         at full resolution afterwards
-    strength : None, or a strength criterion called as ``strength(design, grid=…)`` -> rated
-        torque, N·m, such as :class:`swgcad.strength.reduced.ReducedStrength`; ``grid`` is the
-        design's one clearance (:func:`swgcad.analysis.backlash.flank_grid`) that the backlash
-        also reads, computed once per evaluation on ``strength_grid`` tooth positions (121
-        without a criterion).  721 by default, the load sharing's own: on 16 random designs the
-        criterion there is within 2.6 % of 5761 positions (median 0.1 %), on 241 within 4.3 %
-        (median 0.9 %) at 0.07 s a grid instead of 0.17 s; the front's best torques, chosen by
-        the loop, stood 2.5 % above their rating on 2881 with 721 and 7.5 % with 241 (measured
-        2026-12-23, README; six of the designs are checked in tests/test_optimize_strength.py)
+    strength : None, or a strength criterion design -> rated torque, N·m, such as
+        :class:`swgcad.strength.reduced.ReducedStrength`.  One that takes ``grid=`` is handed
+        the design's clearance (:func:`swgcad.analysis.backlash.flank_grid`) against the
+        design's own CS on ``strength_grid`` tooth positions, computed once per evaluation and
+        shared with the backlash (which keeps 121 positions otherwise).  721 by default, the load sharing's own: on 16
+        random designs the criterion there is within 2.6 % of 5761 positions (median 0.1 %), on
+        241 within 4.3 % (median 0.9 %) at 0.07 s a grid instead of 0.17 s; the front's best
+        torques, chosen by the loop, stood 2.5 % above their rating on 2881 with 721 and 7.5 %
+        with 241 (measured 2026-12-23, README; six of the designs are checked in
+        tests/test_optimize_strength.py)
     """
 
     space: DesignSpace
@@ -146,10 +147,9 @@ class Objective:
     strength_grid: int = 721
 
     def __post_init__(self) -> None:
-        if self.strength is not None and not _takes_grid(self.strength):
-            raise ParameterError("strength", self.strength, "None or a strength criterion called as "
-                                 "criterion(design, grid=…) -> rated torque, N·m, e.g. "
-                                 "swgcad.strength.reduced.ReducedStrength")  # fmt: skip
+        if self.strength is not None and not callable(self.strength):
+            raise ParameterError("strength", self.strength, "None or a strength criterion design -> rated "
+                                 "torque, N·m, e.g. swgcad.strength.reduced.ReducedStrength")  # fmt: skip
         from ..analysis.backlash import check_count
 
         check_count("strength_grid", self.strength_grid, 21, 100_001)
@@ -226,7 +226,7 @@ class Objective:
             # the strength criterion (passed in: optimize does not import strength), e.g. the
             # reduced rated torque; a design it cannot rate is a penalised point
             try:
-                T = float(self.strength(d, grid=grid))
+                T = float(self.strength(d, grid=grid) if grid is not None else self.strength(d))
             except SwgcadError as err:
                 return Evaluation(PENALTY, J_mm * 1e3, h_e, False, f"strength criterion: {err}")
             if not math.isfinite(T):
@@ -239,7 +239,11 @@ class Objective:
             return Evaluation(10.0 + viol, J_mm * 1e3, h_e, False, ", ".join(why))
         return Evaluation(float(F), J_mm * 1e3, h_e, True, "", T)
 
-    def _metric(self, d: Design) -> tuple[float, float, float, float, FlankGrid]:
+    @property
+    def _takes_grid(self) -> bool:
+        return self.strength is not None and _takes_grid(self.strength)
+
+    def _metric(self, d: Design) -> tuple[float, float, float, float, FlankGrid | None]:
         """(J, j_min, ε, CS top land) in mm: the objective's metric, the constraint's clearance;
         and the clearance grid they read (for the strength criterion's load sharing)."""
         from ..analysis.backlash import backlash, flank_grid
@@ -249,17 +253,20 @@ class Objective:
 
         if self.resolved_metric == "g2":
             cs = solve(d)
-            curve = curve_from_solve(cs)
-            g2 = second_conjugate_gap(cs, against=curve)
+            g2 = second_conjugate_gap(cs, against=curve_from_solve(cs))
             J = g2 if math.isfinite(g2) else 1e-3 * self.j_ref_um * 10
+            # g2 is the bare envelope's; the clearance, its interference constraint and the
+            # strength criterion read the CS the design has (its fillets), as the analysis does
+            curve = cs_curve(d, solved=cs)
         else:
             curve = cs_curve(d)
-        n_grid = 121 if self.strength is None else self.strength_grid
+        fine = self._takes_grid
+        n_grid = self.strength_grid if fine else 121
         grid = flank_grid(d, curve, n_grid)
         b = backlash(d, cs=curve, n_psi=90, n_grid=n_grid, detail=False, grid=grid)
         if self.resolved_metric != "g2":
             J = b.j_min if self.resolved_metric == "j_min" else b.peak
-        return J, b.j_min, b.tol.clear_mm, tooth_figures(d, curve).cs_top_land_mm, grid
+        return J, b.j_min, b.tol.clear_mm, tooth_figures(d, curve).cs_top_land_mm, grid if fine else None
 
     def __call__(self, x: NDArray[np.float64]) -> float:
         return self.evaluate(np.asarray(x, dtype=float)).F

@@ -258,6 +258,7 @@ def life_rated_torque(design: Design, ls: LoadSharing, C_N: float, n_rpm: float,
     # the secant through (0, P0) and (T_b, P_b) lands within a few per cent; the bracket is
     # widened from there until it holds, and its end with f ≤ 0 returned (life ≥ the requirement)
     guess = (P_allowed - P0) / (P_b - P0) * T_b if P_b > P0 else T_b
+    guess = max(guess, 1e-9 * max(T_b, 1.0))  # > 0: P0 = P_allowed exactly would leave the widening at 0
     P.raise_cap(1.25 * guess)
     lo, f_lo = 0.0, P0 - P_allowed
     hi, f_hi = guess, P(guess) - P_allowed

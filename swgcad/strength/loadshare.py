@@ -164,12 +164,21 @@ def _phi1_at(kin: Kinematics, grid: FlankGrid, p: NDArray[np.float64]) -> NDArra
     return ((c3[i] * t + c2[i]) * t + c1[i]) * t + c0[i]
 
 
-@functools.lru_cache(maxsize=64)
 def _positions(z1: int, z2: int, psi: tuple[float, ...]) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
     """Tooth angles φ folded onto the lobes and the lobe of each tooth, (W, z1) each, read-only
-    (SPEC §2): the same for every design of a gear (the optimizer's), so kept."""
+    (SPEC §2): the same for every design of a gear (the optimizer's), so kept for small sets
+    (at most 16 of at most 2¹⁶ teeth × angles: 9 bytes each, under 10 MB in all)."""
+    if len(psi) * z1 <= 1 << 16:
+        return _kept_positions(z1, z2, psi)
+    return _fold_positions(z1, z2, psi)
+
+
+def _fold_positions(z1: int, z2: int, psi: tuple[float, ...]) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
     phi, lobe = fold_lobes(2 * math.pi * np.arange(z1)[None, :] / z1 - (z2 / z1) * np.asarray(psi)[:, None])
     return readonly(phi), readonly((lobe % 2).astype(np.int8))
+
+
+_kept_positions = functools.lru_cache(maxsize=16)(_fold_positions)
 
 
 def _mesh(design: Design, psi: NDArray[np.float64], sign: int, n_grid: int, cs: CsCurve | None,

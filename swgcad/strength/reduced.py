@@ -459,7 +459,8 @@ class ReducedStrength:
         2π/z2 or π/z2 for an odd z1: ~2 ms on the optimizer's clearance grid, ~0.2–0.6 s with
         the grid computed here) or "proxy" (µs, large error)
     bearing : the WG bearing whose L10 life also rates the drive, as ``swgcad strength`` does
-        (:func:`~.bearing.wg_bearing_rating` on the same load sharing, a few ms more): "auto"
+        (:func:`~.bearing.life_rated_torque` on the same load sharing to 1e-6 of the torque,
+        the number :func:`~.bearing.wg_bearing_rating` reports, without its record): "auto"
         (default: the largest series-18 bearing in the FS bore), a name of
         :data:`~.bearing.BEARINGS`, or "none" (the flexspline alone); with ``load="exact"`` only
     speed_rpm, bearing_life_h : the bearing's input speed and required L10 (HD's 2000 rpm, 7000 h)
