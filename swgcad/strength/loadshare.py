@@ -263,7 +263,6 @@ def _breakpoints(gap: NDArray[np.float64], arm: NDArray[np.float64], comp: NDArr
         raise ParameterError("design", "no tooth can carry load", "a design whose loaded flanks close under torque")
     # torque at each breakpoint with the teeth before it loaded: M_j = K_{j−1}·θ_j − B_{j−1}
     M = np.full(gap.shape, np.inf)
-    M[:, 0] = 0.0
     M[:, 1:] = np.where(on[:, 1:], K[:, :-1] * np.where(on[:, 1:], brk[:, 1:], 0.0) - B[:, :-1], np.inf)
     M[:, 0] = np.where(on[:, 0], 0.0, np.inf)
     return _Breakpoints(K, B, M)
