@@ -79,8 +79,12 @@ def _prism_volume(solid, height: float) -> float:
             ends.append((bb.zmin, g.Mass()))
         else:
             assert bb.zlen == pytest.approx(height, abs=1e-6)  # a side face spans the full height (box has 1e-7 slack)
-    assert len(ends) == 2 and ends[0][1] == pytest.approx(ends[1][1], rel=1e-9)
-    return ends[0][1] * height
+    # the end faces may be cut into sectors (swgcad.cad.sectored): the two ends' areas must agree
+    bottom = sum(a for z, a in ends if abs(z) < 1e-6)
+    top = sum(a for z, a in ends if abs(z - height) < 1e-6)
+    assert len(ends) >= 2 and bottom + top == pytest.approx(sum(a for _, a in ends), rel=1e-12)
+    assert bottom == pytest.approx(top, rel=1e-9)
+    return bottom * height
 
 
 def test_volumes_are_exact_areas_of_the_outlines_times_the_face_width(parts):
@@ -187,9 +191,9 @@ def test_cs_flanks_of_the_solid_pass_within_half_a_micron_of_the_conjugate_point
     cs = solve(d)
     right = cs.flank * [np.sign(cs.flank[:, 0].mean()), 1]
     left = right * [-1, 1]
-    bottom = [f for f in parts.cs.Faces() if f.BoundingBox().zmax < 1e-6]
-    assert len(bottom) == 1
-    splines = [e for e in bottom[0].Edges() if e.geomType() == "BSPLINE"]
+    bottom = [f for f in parts.cs.Faces() if f.BoundingBox().zmax < 1e-6]  # the end face, cut in sectors
+    assert len(bottom) >= 1
+    splines = [e for f in bottom for e in f.Edges() if e.geomType() == "BSPLINE"]
     assert len(splines) == 2 * z2
 
     def space_of(e):  # the tooth space an edge bounds: its midpoint's angle in pitches, rounded
@@ -402,14 +406,16 @@ def test_cup_variant_and_bolt_holes():
     # twelve bolt holes through the CS: its volume drops by 12 cylinders
     plain = build(d)
 
-    def end_face_area(solid):  # the bottom face integrated by the kernel, independent of the report
+    def end_face_area(solid):  # the bottom faces (sectors) integrated by the kernel, independent of the report
         from OCP.BRepGProp import BRepGProp
         from OCP.GProp import GProp_GProps
 
-        f = [f for f in solid.Faces() if f.geomType() == "PLANE" and abs(f.Center().z) < 1e-9][0]
-        g = GProp_GProps()
-        BRepGProp.SurfaceProperties_s(f.wrapped, g, 1e-10, False)
-        return g.Mass()
+        total = 0.0
+        for f in [f for f in solid.Faces() if f.geomType() == "PLANE" and abs(f.Center().z) < 1e-9]:
+            g = GProp_GProps()
+            BRepGProp.SurfaceProperties_s(f.wrapped, g, 1e-10, False)
+            total += g.Mass()
+        return total
 
     drop = (end_face_area(plain.cs) - end_face_area(p.cs)) * b
     assert p.report["cs_volume_mm3"] == pytest.approx(end_face_area(p.cs) * b, rel=1e-9)
@@ -463,7 +469,8 @@ def test_cli_dxf_curves_flag(tmp_path, capsys):
 
 
 def _end_face(shape):
-    """The planar end face of a prism at z = 0 (an OCP face)."""
+    """The planar end face of a prism at z = 0 (an OCP face; a compound of them where the end
+    face is cut into sectors)."""
     from OCP.Bnd import Bnd_Box
     from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.BRepBndLib import BRepBndLib
@@ -472,15 +479,27 @@ def _end_face(shape):
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
 
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    found = []
     ex = TopExp_Explorer(shape, TopAbs_FACE)
     while ex.More():
         f = TopoDS.Face_s(ex.Current())
         box = Bnd_Box()
         BRepBndLib.Add_s(f, box)
         if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane and box.CornerMax().Z() < 1e-6:
-            return f
+            found.append(f)
         ex.Next()
-    raise AssertionError("no end face at z = 0")
+    if not found:
+        raise AssertionError("no end face at z = 0")
+    if len(found) == 1:
+        return found[0]
+    bb, comp = BRep_Builder(), TopoDS_Compound()
+    bb.MakeCompound(comp)
+    for f in found:
+        bb.Add(comp, f)
+    return comp
 
 
 def _kernel_overlap(a, b) -> tuple[float, int]:

@@ -224,8 +224,9 @@ def test_reported_volumes_are_the_kernels_end_face_areas_and_the_cup_stl_is_the_
     b = d.gear.face_width_mm
     for name, key in (("flexspline", "fs"), ("circular_spline", "cs"), ("wave_generator", "wg")):
         bottom = [f for f in getattr(parts, name).Faces() if f.geomType() == "PLANE" and abs(f.Center().z) < 1e-9]
-        assert len(bottom) == 1, name
-        assert parts.report[f"{key}_volume_mm3"] == pytest.approx(occ.face_area(bottom[0].wrapped) * b, rel=1e-9), name
+        assert len(bottom) >= 1, name  # the rings' end faces are cut into sectors
+        area = sum(occ.face_area(f.wrapped) for f in bottom)
+        assert parts.report[f"{key}_volume_mm3"] == pytest.approx(area * b, rel=1e-9), name
     cup = build(d, variant="cup")
     st = write_part_stl(cup, "flexspline", tmp_path / "cup.stl", 2e-3)
     assert st["watertight"] and st["volume_mm3"] == pytest.approx(cup.report["fs_volume_mm3"], rel=2e-3)

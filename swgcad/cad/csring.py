@@ -67,6 +67,12 @@ class CsPitch:
 
     def wire(self):
         """The toothed ring as a closed clockwise wire of z2·len(pieces) edges, shared vertices."""
+        return self.loop().wire()
+
+    def loop(self):
+        """The toothed ring as a clockwise :class:`~swgcad.cad.sectored.Loop` (what :meth:`wire` joins)."""
+        from .occ import loop
+
         curves, starts, rev = [], [], []
         left = occ.mirrored_x(self.flank)
         right_pts = (self.flank.StartPoint(), self.flank.EndPoint())
@@ -90,7 +96,7 @@ class CsPitch:
             a = 2 * math.pi * j / self.z
             ring += [occ.rotated(c, a) if j else c for c in curves]
             ring_rev += rev
-        return occ.closed_wire(ring, pts, ring_rev, "circular spline")
+        return loop(ring, pts, ring_rev, "circular spline")
 
     def area_term(self) -> float:
         """½∮(x dy − y dx) over the pitch (mm²): z2 times it is the signed area of the toothed

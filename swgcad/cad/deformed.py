@@ -4,7 +4,6 @@ spline through the neutral-curve offset)."""
 
 from __future__ import annotations
 
-from ..geometry.outline import signed_area
 from ..meshing.deformed import DeformedFs
 from ..params import Design
 from . import occ
@@ -28,15 +27,11 @@ def bore_curve(dfs: DeformedFs):
 def deformed_solid(design: Design, dfs: DeformedFs, *, check: bool = True):
     """The prism of the deformed flexspline outline (an OCP shape), checked unless ``check`` is
     False (the caller checks it: ``Parts._deformed_check``)."""
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire
+    from .parts import _toothed_solid
 
-    from .parts import _segments_wire, _solid
-
-    outer = _segments_wire(list(dfs.outer), "deformed flexspline")
-    curve, pts = bore_curve(dfs)
-    bore = BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(curve).Edge()).Wire()
-    if signed_area(pts) > 0:  # a hole runs clockwise
-        bore = occ.reversed_wire(bore)
-    solid = _solid(outer, [bore], design.gear.face_width_mm, f"deformed flexspline at ψ = {dfs.psi:.6g} rad",
-                   check=check)  # fmt: skip
+    what = f"deformed flexspline at ψ = {dfs.psi:.6g} rad"
+    curve, _ = bore_curve(dfs)
+    solid, _ = _toothed_solid(list(dfs.outer), design.gear.z_flex, curve, design.gear.face_width_mm, what)
+    if check:
+        occ.check_valid(solid, what)
     return solid

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +31,7 @@ from ..errors import CadBuildError
 from ..geometry.profile import Line, Segment
 
 __all__ = ["pnt", "segment_curve", "circle_curve", "approx_bspline", "periodic_spline", "rotated", "mirrored_x",
-           "closed_wire", "reversed_wire", "planar_face", "prism", "check_valid", "write_step_shape", "write_step_assembly",
+           "Loop", "loop", "closed_wire", "reversed_wire", "planar_face", "prism", "check_valid", "write_step_shape", "write_step_assembly",
            "sample_curve", "face_area", "green_term"]  # fmt: skip
 
 
@@ -146,30 +147,66 @@ def mirrored_x(curve):
     return curve.Transformed(t)
 
 
-def closed_wire(curves: Sequence[Any], points: NDArray[np.float64], reversed_: Sequence[bool] | None = None,
-                what: str = "outline") -> TopoDS_Wire:  # fmt: skip
-    """A closed wire of ``curves`` joined at shared vertices: curve i runs from ``points[i]`` to
+@dataclass(frozen=True)
+class Loop:
+    """A closed loop of edges: ``edges[i]`` (oriented as used) runs from ``verts[i]`` to
+    ``verts[i + 1]`` (the last back to ``verts[0]``); ``points`` (N, 2) are the vertices' x, y."""
+
+    edges: tuple[Any, ...]
+    verts: tuple[Any, ...]
+    points: NDArray[np.float64]
+
+    def wire(self) -> TopoDS_Wire:
+        return _wire(self.edges)
+
+    def reversed(self) -> Loop:
+        """The loop run the other way round (same edges, reversed)."""
+        n = len(self.edges)
+        edges = tuple(TopoDS.Edge_s(e.Reversed()) for e in self.edges[::-1])
+        order = [(n - j) % n for j in range(n)]  # reversed edge j starts where edge n-1-j ended
+        return Loop(edges, tuple(self.verts[i] for i in order), self.points[order])
+
+
+def _wire(edges: Sequence[Any]) -> TopoDS_Wire:
+    bb = BRep_Builder()
+    w = TopoDS_Wire()
+    bb.MakeWire(w)
+    for e in edges:
+        bb.Add(w, e)
+    w.Closed(True)
+    return w
+
+
+def loop(curves: Sequence[Any], points: NDArray[np.float64], reversed_: Sequence[bool] | None = None,
+         what: str = "outline") -> Loop:  # fmt: skip
+    """The closed loop of ``curves`` joined at shared vertices: curve i runs from ``points[i]`` to
     ``points[i + 1]`` (the last back to ``points[0]``), or the other way round where
     ``reversed_[i]``.  Linear in the number of edges (no vertex search, unlike MakeWire)."""
     n = len(curves)
-    if n == 0 or len(points) != n:
-        raise CadBuildError(f"{what}: {n} curves need {n} junction points, got {len(points)}")
-    verts = [BRepBuilderAPI_MakeVertex(pnt(p)).Vertex() for p in points]
-    bb = BRep_Builder()
-    wire = TopoDS_Wire()
-    bb.MakeWire(wire)
+    pts = np.asarray(points, dtype=float)
+    if n == 0 or len(pts) != n:
+        raise CadBuildError(f"{what}: {n} curves need {n} junction points, got {len(pts)}")
+    verts = [BRepBuilderAPI_MakeVertex(pnt(p)).Vertex() for p in pts]
+    edges = []
     for i, c in enumerate(curves):
         v0, v1 = verts[i], verts[(i + 1) % n]
         rev = bool(reversed_[i]) if reversed_ is not None else False
         mk = BRepBuilderAPI_MakeEdge(c, v1, v0) if rev else BRepBuilderAPI_MakeEdge(c, v0, v1)
         if not mk.IsDone():
-            gap = float(np.hypot(*(np.asarray(points[(i + 1) % n]) - np.asarray(points[i]))))
+            gap = float(np.hypot(*(pts[(i + 1) % n] - pts[i])))
             raise CadBuildError(f"{what}: edge {i} does not meet its end points (error {int(mk.Error())}, "
                                 f"chord {gap:.3g} mm); check the outline for gaps")  # fmt: skip
         e = mk.Edge()
-        bb.Add(wire, TopoDS.Edge_s(e.Reversed()) if rev else e)
-    wire.Closed(True)
-    return wire
+        edges.append(TopoDS.Edge_s(e.Reversed()) if rev else e)
+    return Loop(tuple(edges), tuple(verts), pts)
+
+
+def closed_wire(curves: Sequence[Any], points: NDArray[np.float64], reversed_: Sequence[bool] | None = None,
+                what: str = "outline") -> TopoDS_Wire:  # fmt: skip
+    """A closed wire of ``curves`` joined at shared vertices: curve i runs from ``points[i]`` to
+    ``points[i + 1]`` (the last back to ``points[0]``), or the other way round where
+    ``reversed_[i]``.  Linear in the number of edges (no vertex search, unlike MakeWire)."""
+    return loop(curves, points, reversed_, what).wire()
 
 
 def reversed_wire(wire: TopoDS_Wire) -> TopoDS_Wire:

@@ -11,27 +11,34 @@ kernel failure is a :class:`~swgcad.errors.CadBuildError` that says what failed 
 from __future__ import annotations
 
 import math
-import numbers
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from .._fork import Forked
 from ..errors import CadBuildError, ParameterError
-from ..geometry.cup import parse_cup
-from ..geometry.frames import polar_point, rotate_cw
-from ..geometry.outline import fs_ring_segments, outline_area, sample_loop, signed_area
-from ..meshing.deformed import cam_outline_points, deformed_fs_outline
+from ..geometry.frames import polar_point
+from ..geometry.outline import fs_ring_segments, outline_area
 from ..params import Design, real_number
 from . import occ
-from .csring import CS_FIT_TOL_MM, CsPitch, cs_pitch, filleted_pitch, flank_deviation
+from .csring import CS_FIT_TOL_MM, CsPitch, filleted_pitch
 from .cup import CUP_DEFAULTS, cup_flexspline
+from .outlines import _checked_keywords, _Loops, drive_outlines
+from .sectored import ring_prism
 
-__all__ = ["Parts", "build", "fs_outline", "outline_area", "CS_FIT_TOL_MM", "PART_NAMES", "PART_COLOURS"]
+__all__ = [
+    "Parts",
+    "build",
+    "fs_outline",
+    "outline_area",
+    "CS_FIT_TOL_MM",
+    "CUP_DEFAULTS",
+    "PART_NAMES",
+    "PART_COLOURS",
+]
 
 PART_NAMES = ("flexspline", "circular_spline", "wave_generator")
 """The one spelling of the three parts in files, assembly names and dict keys (pictures label
@@ -62,13 +69,6 @@ PART_COLOURS = {"circular_spline": (0.55, 0.57, 0.60), "flexspline": (0.20, 0.45
 fs_outline = fs_ring_segments  # the undeformed flexspline outline (kept under its old name)
 
 
-def _circle_points(r: float, chord_mm: float, center=(0.0, 0.0), clockwise: bool = False) -> NDArray[np.float64]:
-    n = max(8, math.ceil(math.pi / math.acos(max(-1.0, 1.0 - chord_mm / r)))) if chord_mm < r else 8
-    a = 2 * math.pi * np.arange(n) / n
-    pts = np.asarray(center) + r * np.stack([np.cos(a), np.sin(a)], axis=1)
-    return pts[::-1] if clockwise else pts
-
-
 def _circle_wire(r: float, center=(0.0, 0.0), clockwise: bool = True):
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire
 
@@ -95,6 +95,30 @@ def _segments_wire(segs, what: str):
     return w if outline_area(segs) > 0 else occ.reversed_wire(w)
 
 
+def _toothed_solid(segs, z: int, bore_curve, height: float, what: str):
+    """The prism of a toothed outline of exact arcs and lines around ``bore_curve`` (a closed
+    Geom curve), its end faces cut into sectors (:mod:`swgcad.cad.sectored`): (solid unchecked,
+    (outer wire, [bore wire]))."""
+    lp = occ.loop([occ.segment_curve(s) for s in segs], np.array([s.start for s in segs]), what=what)
+    return ring_prism(lp if outline_area(segs) > 0 else lp.reversed(), True, z, bore_curve, height, what)
+
+
+def _cs_solid(ring: CsPitch, od: float, bolt_holes, design: Design, what: str):
+    """The circular spline's prism: outside diameter ``od``, the toothed bore of ``ring``, the
+    bolt holes (count, diameter, pitch-circle diameter) or None; end faces in sectors, every cut
+    0.25·m clear of the holes.  Checked: (solid, (outer wire, [bore wire, hole wires]))."""
+    holes = []
+    if bolt_holes:
+        n_b, d_b, pcd = bolt_holes
+        for i in range(n_b):
+            c = tuple(polar_point(pcd / 2, 2 * math.pi * (i + 0.5) / n_b))
+            holes.append((c, d_b / 2, _circle_wire(d_b / 2, c)))
+    solid, profile = ring_prism(ring.loop(), False, ring.z, occ.circle_curve(od / 2), design.gear.face_width_mm, what,
+                                holes, 0.25 * design.m)  # fmt: skip
+    occ.check_valid(solid, what)
+    return solid, profile
+
+
 def _solid(outer, holes, height: float, what: str, check: bool = True):
     """Face, prism and (unless the caller does it) the one validity check of a part."""
     try:
@@ -112,7 +136,7 @@ def _solid(outer, holes, height: float, what: str, check: bool = True):
 
 
 @dataclass(eq=False)
-class Parts:
+class Parts(_Loops):
     """The solids of one design and what was measured building them.
 
     shapes : ``PART_NAMES`` → OCP ``TopoDS_Shape`` (the flexspline undeformed)
@@ -135,6 +159,8 @@ class Parts:
     report: dict[str, Any] = field(default_factory=dict)
     _deformed: dict[float, list[Any]] = field(default_factory=dict, repr=False)  # ψ → [shape, checked]
     _opened: dict[float, Any] = field(default_factory=dict, repr=False)
+    _outlines: dict[float, Any] = field(default_factory=dict, repr=False)  # ψ → deformed FS outline
+    _profiles: dict[str, tuple[Any, list[Any]]] = field(default_factory=dict, repr=False)  # part → its outline wires
 
     # ---- cadquery / build123d views (scripts, CQ-editor)
     def _cq(self, name: str):
@@ -175,6 +201,10 @@ class Parts:
         for name in PART_NAMES:
             if self.report.get("fs_variant") == "cup" and name == "flexspline":
                 continue
+            if name in self._profiles:  # the end faces are cut into sectors: the outline's own wires
+                outer, holes = self._profiles[name]
+                out[name] = (cq.Wire(outer).Edges(), [cq.Wire(w).Edges() for w in holes])
+                continue
             bottom = [
                 f for f in cq.Solid(self.shapes[name]).Faces() if f.geomType() == "PLANE" and abs(f.Center().z) < 1e-9
             ][0]
@@ -200,7 +230,7 @@ class Parts:
 
             while len(self._deformed) >= _DEFORMED_CACHE:
                 self._deformed.pop(next(iter(self._deformed)))
-            shape = deformed_solid(self.design, deformed_fs_outline(self.design, math.radians(psi_deg)), check=False)
+            shape = deformed_solid(self.design, self._deformed_outline(psi_deg), check=False)
             self._deformed[psi_deg] = [shape, False]
         entry = self._deformed[psi_deg]
         if checked and not entry[1]:
@@ -248,14 +278,11 @@ class Parts:
 
             exact = filleted(curve_from_solve(self.conjugate), self.design, a * 1e-3).pitch
             ring, _, _ = filleted_pitch(self.conjugate, list(exact or ()))
-            holes = [ring.wire()]
-            if self.report.get("cs_bolt_holes"):
-                n_b, d_b, pcd = self.report["cs_bolt_holes"]
-                holes += [_circle_wire(d_b / 2, tuple(polar_point(pcd / 2, 2 * math.pi * (i + 0.5) / n_b)))
-                          for i in range(n_b)]  # fmt: skip
-            od = self.report["cs_outer_diameter_mm"]
-            self._opened[a] = _solid(_circle_wire(od / 2, clockwise=False), holes, self.design.gear.face_width_mm,
-                                     f"circular spline with a {a:g} µm clearance")  # fmt: skip
+            what = f"circular spline with a {a:g} µm clearance"
+            solid, _ = _cs_solid(ring, self.report["cs_outer_diameter_mm"], self.report.get("cs_bolt_holes"),
+                                 self.design, what)  # fmt: skip
+            occ.check_valid(solid, what)
+            self._opened[a] = solid
         return self._opened[a]
 
     def wg_shape_at(self, psi_deg: float = 0.0):
@@ -285,80 +312,6 @@ class Parts:
         for name, shape in shapes.items():
             a.add(cq.Solid(shape), name=name, color=cq.Color(*PART_COLOURS[name]))
         return a
-
-    # ---- 2-D outlines for meshes and pictures (mm loops; outer first, then holes)
-    def loops(self, chord_mm: float) -> dict[str, list[NDArray[np.float64]]]:
-        """Every part's end-face outline sampled to ``chord_mm`` (outer loop first, then holes)."""
-        r = self.report
-        cs_loops = [_circle_points(r["cs_outer_diameter_mm"] / 2, chord_mm), self.cs_ring.polygon(chord_mm)]
-        if r["cs_bolt_holes"]:
-            n_b, d_b, pcd = r["cs_bolt_holes"]
-            for i in range(n_b):
-                c = polar_point(pcd / 2, 2 * math.pi * (i + 0.5) / n_b)
-                cs_loops.append(_circle_points(d_b / 2, chord_mm, tuple(c), clockwise=True))
-        cam = occ.sample_curve(self.cam, chord_mm)[:-1]
-        return {
-            "flexspline": [sample_loop(self.fs_segments, chord_mm),
-                           _circle_points(r["fs_bore_diameter_mm"] / 2, chord_mm, clockwise=True)],
-            "circular_spline": cs_loops,
-            "wave_generator": [cam, _circle_points(r["wg_shaft_diameter_mm"] / 2, chord_mm, clockwise=True)],
-        }  # fmt: skip
-
-    def assembly_loops(self, psi_deg: float, chord_mm: float) -> dict[str, list[NDArray[np.float64]]]:
-        """Outline loops of the CS, the flexspline deformed at ψ (kernel-free, the geometry of
-        :meth:`deformed_shape`) and the cam turned to ψ."""
-        und = self.loops(chord_mm)
-        dfs = deformed_fs_outline(self.design, math.radians(psi_deg))
-        rot = math.radians(psi_deg)
-        return {
-            "circular_spline": und["circular_spline"],
-            "flexspline": [sample_loop(dfs.outer, chord_mm), dfs.bore[:-1]],
-            "wave_generator": [rotate_cw(lp, rot) for lp in und["wave_generator"]],
-        }
-
-
-def _cs_defaults(design: Design) -> dict[str, float]:
-    g = design.gear
-    return {"outer_diameter_mm": 2 * (g.r2 + 0.1 * g.r2 + 3 * g.module_mm)}
-
-
-def _checked_keywords(design: Design, bore_diameter_mm, outer_diameter_mm, bearing_mm, shaft_diameter_mm, bolt_holes,
-                      variant, cup, progress) -> tuple[Any, dict[str, float]]:  # fmt: skip
-    """Every keyword of :func:`build` checked before the kernel is touched: finite, in range,
-    of the right type; a ParameterError names the keyword, the value and what is allowed."""
-    if not isinstance(design, Design):
-        raise ParameterError("design", design, "a swgcad Design")
-    if not isinstance(variant, str) or variant not in ("ring", "cup"):
-        raise ParameterError("variant", variant, "'ring' or 'cup'")
-    if progress is not None and not callable(progress):
-        raise ParameterError("progress", progress, "None or a callable progress(stage: str, fraction: float)")
-    r_bore = design.r_m - design.gear.rim_mm / 2  # the rim's inside: every diameter is bounded by the gear
-    top = 100.0 * design.gear.r2  # a generous ceiling for the outer diameter
-    if bore_diameter_mm is not None:
-        real_number(bore_diameter_mm, "bore_diameter_mm", 0.0, 2 * r_bore + 2e-9, lo_open=True)
-    if outer_diameter_mm is not None:
-        real_number(outer_diameter_mm, "outer_diameter_mm", 0.0, 2 * top, lo_open=True)
-    if bearing_mm is not None:
-        real_number(bearing_mm, "bearing_mm", 0.0, 0.5 * r_bore, lo_open=True)
-    if shaft_diameter_mm is not None:
-        real_number(shaft_diameter_mm, "shaft_diameter_mm", 0.0, 2 * r_bore, lo_open=True)
-    bolts = None
-    if bolt_holes is not None:
-        allowed = "(count, diameter mm, pitch-circle diameter mm): a whole count >= 1 and two finite numbers > 0"
-        if isinstance(bolt_holes, (str, bytes)) or not isinstance(bolt_holes, (tuple, list)) or len(bolt_holes) != 3:
-            raise ParameterError("bolt_holes", bolt_holes, allowed)
-        n_b, d_b, pcd = bolt_holes
-        if isinstance(n_b, bool) or not isinstance(n_b, numbers.Integral) or not 1 <= int(n_b) <= 1000:
-            raise ParameterError("bolt_holes", bolt_holes, allowed + "; the count in [1, 1000]")
-        d_b = real_number(d_b, "bolt_holes[1] (diameter_mm)", 0.0, 2 * top, lo_open=True)
-        pcd = real_number(pcd, "bolt_holes[2] (pitch-circle diameter_mm)", 0.0, 2 * top, lo_open=True)
-        bolts = (int(n_b), d_b, pcd)
-    cup_checked: dict[str, float] = {}
-    if cup is not None:
-        if not isinstance(cup, dict):
-            raise ParameterError("cup", cup, "a dict of " + ", ".join(CUP_DEFAULTS))
-        cup_checked = parse_cup(cup)  # the one check of the proportions (the coning reads them too)
-    return bolts, cup_checked
 
 
 def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, outer_diameter_mm: float | None = None,
@@ -390,95 +343,37 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
         raise ParameterError("parallel", parallel, "True or False")
     bolt_holes, cup = _checked_keywords(design, bore_diameter_mm, outer_diameter_mm, bearing_mm, shaft_diameter_mm,
                                         bolt_holes, variant, cup, progress)  # fmt: skip
-    from ..meshing.conjugate import CircularSpline, solve
-
-    if cs is not None and not (isinstance(cs, CircularSpline) and cs.z == design.gear.z_circ
-                               and math.isclose(cs.settings.get("module_mm", design.m), design.m)):  # fmt: skip
-        raise ParameterError("cs", cs, "None or the conjugate solve of this design (swgcad.meshing.conjugate.solve)")
 
     def report_progress(stage: str, fraction: float) -> None:
         if progress is not None:
             progress(stage, fraction)
 
     t0 = time.perf_counter()
-    g = design.gear
-    b = g.face_width_mm
-    rim = g.rim_mm
-    bore = design.r_m - rim / 2 if bore_diameter_mm is None else bore_diameter_mm / 2
-    if not 0 < bore < design.r_m - rim / 2 + 1e-9:
-        raise ParameterError("bore_diameter_mm", bore_diameter_mm, f"in (0, {2 * (design.r_m - rim / 2):.4f}] mm")
-    report_progress("flexspline", 0.0)
-    fs_segs = fs_ring_segments(design)
-    fs = _solid(_segments_wire(fs_segs, "flexspline"), [_circle_wire(bore)], b, "flexspline", check=False)
+    ol = drive_outlines(design, cs=cs, bore_diameter_mm=bore_diameter_mm, outer_diameter_mm=outer_diameter_mm,
+                        bearing_mm=bearing_mm, shaft_diameter_mm=shaft_diameter_mm, bolt_holes=bolt_holes,
+                        cs_exact=cs_exact, progress=progress)  # fmt: skip
+    r = ol.report
+    b = design.gear.face_width_mm
+    bore = r["fs_bore_diameter_mm"] / 2
+    report_progress("flexspline", 0.2)
+    fs, fs_profile = _toothed_solid(ol.fs_segments, design.gear.z_flex, occ.circle_curve(bore), b, "flexspline")
     # the flexspline is checked in a forked child while this process builds and checks the others
     fs_check = Forked(occ.check_valid, fs, "flexspline", parallel=parallel)
-    fs_face_area = outline_area(fs_segs) - math.pi * bore**2
     t_fs = time.perf_counter() - t0
-
-    def cs_and_wg():
-        report_progress("circular spline: conjugate solve", 0.35)
-        cs_res = solve(design) if cs is None else cs
-        od = _cs_defaults(design)["outer_diameter_mm"] if outer_diameter_mm is None else outer_diameter_mm
-        if not od / 2 > cs_res.r_root + 0.5 * g.module_mm:
-            raise ParameterError(
-                "outer_diameter_mm", od, f"more than 2·(r_f2 + 0.5m) = {2 * (cs_res.r_root + 0.5 * g.module_mm):.4f} mm"
-            )
-        report_progress("circular spline: flank B-spline", 0.45)
-        fl = design.fillets
-        if cs_exact is not None or fl.cs_root > 0 or fl.cs_tip > 0:
-            from ..meshing.cs import curve_from_solve, filleted
-
-            report_progress("circular spline: fillets", 0.4)
-            exact = filleted(curve_from_solve(cs_res), design).pitch if cs_exact is None else cs_exact
-            ring, r_a, r_b = filleted_pitch(cs_res, list(exact))
-            R = np.hypot(cs_res.flank[:, 0], cs_res.flank[:, 1])
-            kept = cs_res.flank[(R >= min(r_a, r_b)) & (R <= max(r_a, r_b))]
-            dev = flank_deviation(ring.flank, kept)
-        else:
-            ring = cs_pitch(cs_res)
-            dev = flank_deviation(ring.flank, cs_res.flank)
-        if dev > 5e-4:
-            raise CadBuildError(f"circular spline: the flank B-spline deviates {dev * 1e3:.3f} µm (> 0.5 µm) from the "
-                                "conjugate points; try more profile points (analysis.n_profile)")  # fmt: skip
-        holes = [ring.wire()]
-        if bolt_holes is not None:
-            n_b, d_b, pcd = bolt_holes
-            if not (
-                pcd / 2 - d_b / 2 > cs_res.r_root + 0.3 * g.module_mm
-                and pcd / 2 + d_b / 2 < od / 2 - 0.3 * g.module_mm
-                and 2 * math.pi * pcd / 2 / n_b > 1.2 * d_b
-            ):
-                raise ParameterError("bolt_holes", bolt_holes, "(count >= 1, diameter, pitch-circle diameter) with the holes "
-                                     f"between the CS root (r = {cs_res.r_root:.3f}) and the outer diameter ({od:.3f}), not overlapping")  # fmt: skip
-            for i in range(n_b):
-                holes.append(_circle_wire(d_b / 2, tuple(polar_point(pcd / 2, 2 * math.pi * (i + 0.5) / n_b))))
-        report_progress("circular spline: solid", 0.5)
-        cs_solid = _solid(_circle_wire(od / 2, clockwise=False), holes, b, "circular spline")
-        cs_face_area = math.pi * (od / 2) ** 2 + ring.z * ring.area_term()  # the toothed bore runs clockwise
-        if bolt_holes is not None:
-            cs_face_area -= bolt_holes[0] * math.pi * (bolt_holes[1] / 2) ** 2
-        t_cs = time.perf_counter() - t0 - t_fs
-
-        bearing = 0.08 * design.r_m if bearing_mm is None else bearing_mm
-        shaft = 0.3 * design.r_m if shaft_diameter_mm is None else shaft_diameter_mm / 2
-        report_progress("wave generator", 0.85)
-        pts = cam_outline_points(design, bearing)
-        if np.min(np.hypot(pts[:, 0], pts[:, 1])) <= shaft + 0.5:
-            raise ParameterError("shaft_diameter_mm", shaft_diameter_mm, "smaller than the cam (leave 0.5 mm of wall)")
-        cam = occ.periodic_spline(pts[:-1])
-        wg = _solid(_curve_wire(cam, signed_area(pts[:-1]) < 0, False), [_circle_wire(shaft)], b, "wave generator")
-        wg_face_area = abs(occ.green_term(cam)) - math.pi * shaft**2
-
-        return cs_res, od, ring, dev, cs_solid, cs_face_area, t_cs, bearing, shaft, cam, wg, wg_face_area
-
     try:
-        cs_res, od, ring, dev, cs_solid, cs_face_area, t_cs, bearing, shaft, cam, wg, wg_face_area = cs_and_wg()
+        report_progress("circular spline: solid", 0.3)
+        cs_solid, cs_profile = _cs_solid(ol.cs_ring, r["cs_outer_diameter_mm"], bolt_holes, design, "circular spline")
+        t_cs = time.perf_counter() - t0 - t_fs
+        report_progress("wave generator", 0.85)
+        ccw = occ.green_term(ol.cam) > 0
+        wg = _solid(_curve_wire(ol.cam, not ccw, False), [_circle_wire(r["wg_shaft_diameter_mm"] / 2)], b,
+                    "wave generator")  # fmt: skip
         fs_check.result()
     except BaseException:
         fs_check.cancel()
         raise
     report_cup: dict[str, float] = {}
-    fs_volume = fs_face_area * b
+    fs_volume = r["fs_outline_area_mm2"] * b
     if variant == "cup":
         report_progress("cup flexspline", 0.9)
         fs, report_cup = cup_flexspline(design, fs, bore, cup or {})
@@ -489,19 +384,19 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
         BRepGProp.VolumeProperties_s(fs, gp)
         fs_volume = float(gp.Mass())
     report = {
-        "fs_outline_area_mm2": fs_face_area,
+        "fs_outline_area_mm2": r["fs_outline_area_mm2"],
         "fs_variant": variant,
         "fs_volume_mm3": fs_volume,
         **report_cup,
-        "cs_bolt_holes": list(bolt_holes) if bolt_holes else None,
-        "fs_bore_diameter_mm": 2 * bore,
-        "cs_outer_diameter_mm": od,
-        "cs_fit_tolerance_mm": CS_FIT_TOL_MM,
-        "cs_fit_max_dev_um": dev * 1e3,
-        "cs_volume_mm3": cs_face_area * b,
-        "wg_bearing_mm": bearing,
-        "wg_shaft_diameter_mm": 2 * shaft,
-        "wg_volume_mm3": wg_face_area * b,
+        "cs_bolt_holes": r["cs_bolt_holes"],
+        "fs_bore_diameter_mm": r["fs_bore_diameter_mm"],
+        "cs_outer_diameter_mm": r["cs_outer_diameter_mm"],
+        "cs_fit_tolerance_mm": r["cs_fit_tolerance_mm"],
+        "cs_fit_max_dev_um": r["cs_fit_max_dev_um"],
+        "cs_volume_mm3": r["cs_outline_area_mm2"] * b,
+        "wg_bearing_mm": r["wg_bearing_mm"],
+        "wg_shaft_diameter_mm": r["wg_shaft_diameter_mm"],
+        "wg_volume_mm3": r["wg_outline_area_mm2"] * b,
         "face_width_mm": b,
         "build_fs_s": t_fs,
         "build_cs_s": t_cs,
@@ -510,4 +405,6 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
     }
     report_progress("done", 1.0)
     shapes = {"flexspline": fs, "circular_spline": cs_solid, "wave_generator": wg}
-    return Parts(design, cs_res, shapes, ring, cam, fs_segs, dev, report)
+    parts = Parts(design, ol.conjugate, shapes, ol.cs_ring, ol.cam, ol.fs_segments, ol.cs_fit_max_dev_mm, report)
+    parts._profiles.update(circular_spline=cs_profile, **({"flexspline": fs_profile} if variant == "ring" else {}))
+    return parts

@@ -72,17 +72,28 @@ def sample_loop(segs: Sequence[Segment], chord_mm: float) -> NDArray[np.float64]
     end points, arcs by the fewest equal steps whose sagitta r(1 − cos(δ/2)) ≤ ``chord_mm``."""
     if not (isinstance(chord_mm, float | int) and math.isfinite(chord_mm) and chord_mm > 0):
         raise ParameterError("chord_mm", chord_mm, "a finite length > 0, mm")
-    runs = []
-    for s in segs:
-        if isinstance(s, Line):
-            runs.append(np.asarray([s.start], dtype=float))
-            continue
-        a0, sweep = arc_angles(s.center, s.start, s.mid, s.end)
-        step = 2.0 * math.acos(max(-1.0, 1.0 - chord_mm / s.radius)) if chord_mm < 2 * s.radius else math.pi
-        n = max(1, math.ceil(abs(float(sweep)) / step))
-        a = float(a0) + float(sweep) * np.arange(n) / n
-        runs.append(np.asarray(s.center) + s.radius * np.stack([np.cos(a), np.sin(a)], axis=1))
-    return np.concatenate(runs)
+    n_seg = len(segs)
+    if n_seg == 0:
+        return np.empty((0, 2))
+    is_arc = np.array([not isinstance(s, Line) for s in segs])
+    start = np.array([s.start for s in segs], dtype=float)
+    arcs = [s for s in segs if not isinstance(s, Line)]
+    count = np.ones(n_seg, dtype=np.int64)  # points each segment starts: its start, then the arc's steps
+    if arcs:
+        c = np.array([s.center for s in arcs], dtype=float)
+        r = np.array([s.radius for s in arcs], dtype=float)
+        a0, sweep = arc_angles(c, start[is_arc], [s.mid for s in arcs], [s.end for s in arcs])
+        step = np.where(chord_mm < 2 * r, 2.0 * np.arccos(np.maximum(-1.0, 1.0 - chord_mm / r)), math.pi)
+        count[is_arc] = np.maximum(1, np.ceil(np.abs(sweep) / step)).astype(np.int64)
+    out = np.repeat(start, count, axis=0)
+    if arcs:
+        n_arc = count[is_arc]
+        first = (np.cumsum(count) - count)[is_arc]  # row of each arc's start
+        k = np.arange(int(n_arc.sum())) - np.repeat(np.cumsum(n_arc) - n_arc, n_arc)  # step within its arc
+        ang = np.repeat(a0, n_arc) + np.repeat(sweep / n_arc, n_arc) * k
+        rows = np.repeat(first, n_arc) + k
+        out[rows] = np.repeat(c, n_arc, axis=0) + np.repeat(r, n_arc)[:, None] * np.stack([np.cos(ang), np.sin(ang)], 1)
+    return out
 
 
 def ring_pattern(pitch: NDArray[np.float64], z: int) -> NDArray[np.float64]:
