@@ -729,8 +729,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     out = _out_dir(args, design)
     t0 = time.perf_counter()
     _status.line("building solids (loading the CAD kernel) …")
-    from .cad.parts import build as build_parts
-    from .io.design_files import export_all
+    from .io.design_files import export_all, start_pictures
     from .io.tables import write_json
 
     def progress(stage: str, fraction: float) -> None:
@@ -751,12 +750,28 @@ def cmd_design(args: argparse.Namespace) -> int:
             raise ParameterError("--cup", args.cup, "cup proportions with --variant cup")
         cup = parse_cup(args.cup)
         cup_geometry(design, cup)  # proportions that make no cup: one line before the kernel starts
-    parts = build_parts(design, variant=args.variant, bolt_holes=bolts, cup=cup, progress=progress, parallel=True)
-    _status.line(f"exporting {', '.join(formats)} …  {time.perf_counter() - t0:.1f} s")
     chord_mm, _ = _chord_mm(args)
+    cs_solved, pictures = None, None
+    if "svg" in formats:  # drawn by a child from the outlines while this process loads the kernel and builds
+        from .meshing.conjugate import solve
+
+        cs_solved = solve(design)
+        pictures = start_pictures(design, out, args.wg_angle_deg, cs=cs_solved, bolt_holes=bolts, parallel=True)
+    try:
+        from .cad.parts import build as build_parts
+
+        parts = build_parts(design, cs=cs_solved, variant=args.variant, bolt_holes=bolts, cup=cup, progress=progress,
+                            parallel=True)  # fmt: skip
+    except BaseException:
+        if pictures is not None:
+            pictures.cancel()
+            for t in pictures.targets:
+                t.unlink(missing_ok=True)
+        raise
+    _status.line(f"exporting {', '.join(formats)} …  {time.perf_counter() - t0:.1f} s")
     written = export_all(parts, out, tuple(f for f in formats if f in FORMATS), chord_mm=chord_mm,
-                         psi_deg=args.wg_angle_deg, parallel=True,
-                         cs_as=dxf_curves, assembly_clearance_um=args.assembly_clearance_um)  # fmt: skip
+                         psi_deg=args.wg_angle_deg, parallel=True, cs_as=dxf_curves,
+                         assembly_clearance_um=args.assembly_clearance_um, pictures=pictures)  # fmt: skip
     as_made: dict[str, object] = {}
     if cuts:  # the parts as cut by wire, beside the nominal ones
         from .cad.export import write_part_stl, write_step

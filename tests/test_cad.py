@@ -472,15 +472,13 @@ def _end_face(shape):
     """The planar end face of a prism at z = 0 (an OCP face; a compound of them where the end
     face is cut into sectors)."""
     from OCP.Bnd import Bnd_Box
+    from OCP.BRep import BRep_Builder
     from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.BRepBndLib import BRepBndLib
     from OCP.GeomAbs import GeomAbs_Plane
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
-    from OCP.TopoDS import TopoDS
-
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Compound
+    from OCP.TopoDS import TopoDS, TopoDS_Compound
 
     found = []
     ex = TopExp_Explorer(shape, TopAbs_FACE)

@@ -22,11 +22,12 @@ from .._fork import Forked
 from ..errors import CadBuildError, ParameterError
 from ..geometry.frames import polar_point
 from ..geometry.outline import fs_ring_segments, outline_area
+from ..meshing.drive import _checked_keywords
 from ..params import Design, real_number
 from . import occ
 from .csring import CS_FIT_TOL_MM, CsPitch, filleted_pitch
 from .cup import CUP_DEFAULTS, cup_flexspline
-from .outlines import _checked_keywords, _Loops, drive_outlines
+from .outlines import _KernelLoops, drive_outlines
 from .sectored import ring_prism
 
 __all__ = [
@@ -136,7 +137,7 @@ def _solid(outer, holes, height: float, what: str, check: bool = True):
 
 
 @dataclass(eq=False)
-class Parts(_Loops):
+class Parts(_KernelLoops):
     """The solids of one design and what was measured building them.
 
     shapes : ``PART_NAMES`` → OCP ``TopoDS_Shape`` (the flexspline undeformed)

@@ -32,6 +32,8 @@ from ..params import real_number
 
 __all__ = [
     "export_all",
+    "start_pictures",
+    "PICTURE_FILES",
     "write_svg",
     "write_assembly_picture",
     "write_render",
@@ -152,6 +154,43 @@ def write_render(parts, path: str | Path, psi_deg: float = 0.0, chord_mm: float 
     return save_figure(fig, Path(path).with_suffix(""), ("png",))
 
 
+PICTURE_FILES = ("drawing.svg", "drawing.png", "assembly.png", "assembly.svg", "render.png")
+"""The files of the ``svg`` format: the drawing, the assembly picture and the render."""
+
+
+def _write_pictures(source, out: Path, psi_deg: float) -> dict[str, Any]:
+    """The three pictures of ``source``: Parts, or the sketch of :func:`~swgcad.meshing.drive.drive_sketch`."""
+    t0 = time.perf_counter()
+    files = [str(p) for p in write_svg(source, out / "drawing.svg")]
+    files += [str(p) for p in write_assembly_picture(source, out / "assembly.png", psi_deg)]
+    files += [str(p) for p in write_render(source, out / "render.png", psi_deg)]
+    return {"files": files, "timings_s": {"svg": time.perf_counter() - t0}}
+
+
+def _pictures_of(design, out: Path, psi_deg: float, cs, bolt_holes) -> dict[str, Any]:
+    from ..meshing.drive import drive_sketch
+
+    return _write_pictures(drive_sketch(design, cs=cs, bolt_holes=bolt_holes), out, psi_deg)
+
+
+def start_pictures(design, out: str | Path, psi_deg: float = 0.0, *, cs=None, bolt_holes=None,
+                   parallel: bool = False) -> Forked:  # fmt: skip
+    """The pictures of the ``svg`` format (:data:`PICTURE_FILES`) of the drive that
+    :func:`swgcad.cad.parts.build` makes of ``design`` with ``cs`` and ``bolt_holes``, drawn from
+    its exact arcs and lines without the kernel (:func:`~swgcad.meshing.drive.drive_sketch`: the CS
+    flank within 0.01 µm of the conjugate points, the solid's within 0.5 µm), in a forked child
+    with ``parallel``.  For a caller that builds the solids meanwhile and then passes
+    the job to :func:`export_all` (``pictures=``), as ``swgcad design`` does: forked before the
+    kernel is loaded, the child draws on the second core while this process loads it and builds."""
+    if not isinstance(parallel, bool):
+        raise ParameterError("parallel", parallel, "True or False")
+    psi_deg = real_number(psi_deg, "psi_deg", -360.0, 360.0)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return Forked(_pictures_of, design, out, psi_deg, cs, bolt_holes, parallel=parallel,
+                  targets=[out / n for n in PICTURE_FILES])  # fmt: skip
+
+
 def _write_part_steps(parts, out: Path) -> dict[str, Any]:
     from ..cad.export import write_step
     from ..cad.parts import PART_NAMES
@@ -193,7 +232,7 @@ def _drop(job: Forked) -> None:
 
 def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
                psi_deg: float = 0.0, cs_as: str = "biarc", parallel: bool = False,
-               assembly_clearance_um: float = 0.0) -> dict[str, Any]:  # fmt: skip
+               assembly_clearance_um: float = 0.0, pictures: Forked | None = None) -> dict[str, Any]:  # fmt: skip
     """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV.
 
     ``formats`` ⊆ :data:`FORMATS`, not empty; ``chord_mm`` (the STL chord) in
@@ -203,6 +242,9 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
     is written.  With ``parallel`` the children of the module docstring write the STEP and DXF files.
     ``assembly_clearance_um`` > 0 (µm, up to 1000) also writes ``assembly_clearance.step``: the
     assembly with the CS opened by that much, for CAD interference checks.
+    ``pictures``: the job of :func:`start_pictures` for these parts (same design, ψ and folder),
+    which then draws the ``svg`` format instead of this process; it is waited for here, and
+    stopped (its files removed) if anything fails.
     """
     from ..cad.export import CHORD_MM_RANGE, DXF_CURVES, write_part_stl
     from ..cad.parts import PART_NAMES, Parts
@@ -222,15 +264,17 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
         raise ParameterError("parts", parts, "the Parts of swgcad.build")
     if not isinstance(parallel, bool):
         raise ParameterError("parallel", parallel, "True or False")
+    if pictures is not None and not (isinstance(pictures, Forked) and "svg" in formats):
+        raise ParameterError("pictures", pictures, "None, or the job of start_pictures with 'svg' in the formats")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Any] = {"files": [], "timings_s": {}}
-    steps: list[Forked] = []
+    steps: list[Forked] = [] if pictures is None else [pictures]
     fs_check: Forked | None = None
     assembly: Forked | None = None
     try:
         if "step" in formats:  # children: the part files, the assembly (and the deformed flexspline's check)
-            if not parts.deformed_is_checked(psi_deg) and "svg" not in formats:
+            if not parts.deformed_is_checked(psi_deg) and ("svg" not in formats or pictures is not None):
                 # built here, before the forks: one child checks it while another writes the assembly.
                 # With svg the pictures keep this process busy, and the assembly child checks it
                 # itself (measured on 2 cores: 0.5 s faster each way)
@@ -254,12 +298,10 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
                 written["stl"][n] = write_part_stl(parts, n, path, chord_mm, loops)
                 written["files"].append(str(path))
             written["timings_s"]["stl"] = time.perf_counter() - t0
-        if "svg" in formats:
-            t0 = time.perf_counter()
-            written["files"] += [str(p) for p in write_svg(parts, out / "drawing.svg")]
-            written["files"] += [str(p) for p in write_assembly_picture(parts, out / "assembly.png", psi_deg)]
-            written["files"] += [str(p) for p in write_render(parts, out / "render.png", psi_deg)]
-            written["timings_s"]["svg"] = time.perf_counter() - t0
+        if "svg" in formats and pictures is None:
+            pics = _write_pictures(parts, out, psi_deg)
+            written["files"] += pics["files"]
+            written["timings_s"].update(pics["timings_s"])
         save_design(parts.design, out / "design.toml")
         save_design(parts.design, out / "design.json")
         from ..geometry.profile import flex_tooth
