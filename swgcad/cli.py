@@ -713,6 +713,19 @@ def _dxf_line(written: dict[str, Any]) -> list[tuple[str, str]]:
 
 
 def cmd_design(args: argparse.Namespace) -> int:
+    import gc
+
+    # the kernel's import and the solids make millions of small objects and few cycles: Python's
+    # collector, run every 700 allocations by default, took ~0.4 s of the command (measured)
+    threshold = gc.get_threshold()
+    gc.set_threshold(100_000, 20, 20)
+    try:
+        return _design(args)
+    finally:
+        gc.set_threshold(*threshold)
+
+
+def _design(args: argparse.Namespace) -> int:
     import time
 
     formats = _formats(args.formats)

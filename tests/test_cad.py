@@ -336,9 +336,13 @@ def test_bad_dimensions_are_parameter_errors():
 
 
 def test_cli_design_writes_the_drive(tmp_path, capsys):
+    import gc
+
     from swgcad.cli import main
 
+    before = gc.get_threshold()
     assert main(["design", "--preset", "paper-initial", "--formats", "step,stl,dxf,svg", "--out", str(tmp_path)]) == 0
+    assert gc.get_threshold() == before  # the command's own collector setting is put back
     out = capsys.readouterr().out
     assert "max deviation" in out
     for f in ("flexspline.step", "circular_spline.step", "wave_generator.step", "assembly.step", "flexspline.stl",
@@ -348,6 +352,26 @@ def test_cli_design_writes_the_drive(tmp_path, capsys):
     assert not list(tmp_path.glob(".*"))  # no half-written temporary files left
     # the formats asked for, and no more: the HTML page and its GLB only with html (the default has it)
     assert not (tmp_path / "report.html").exists() and not (tmp_path / "assembly.glb").exists()
+
+
+def test_cli_design_a_failed_build_leaves_no_pictures(tmp_path, capsys, monkeypatch):
+    """The pictures' child starts before the solids are built: if the build fails, it is stopped
+    and its files (finished or not) are removed; the command reports the failure in one line."""
+    import time
+
+    import swgcad.cad.parts as cad_parts
+    from swgcad.cli import main
+    from swgcad.errors import CadBuildError
+
+    def failing_build(*a, **k):
+        time.sleep(3.0)  # long enough for the child to have written some of its files
+        raise CadBuildError("circular spline: the kernel built an invalid solid; try more points")
+
+    monkeypatch.setattr(cad_parts, "build", failing_build)
+    assert main(["design", "--preset", "paper-initial", "--formats", "stl,svg", "--out", str(tmp_path)]) == 2
+    assert "invalid solid" in capsys.readouterr().err
+    left = sorted(p.name for p in tmp_path.iterdir()) if tmp_path.exists() else []
+    assert not [n for n in left if n.endswith((".png", ".svg")) or n.startswith(".")], left
 
 
 def test_cli_design_bad_formats_and_variant(tmp_path, capsys):
