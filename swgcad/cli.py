@@ -769,7 +769,7 @@ def _design(args: argparse.Namespace) -> int:
         from .meshing.conjugate import solve
 
         cs_solved = solve(design)
-        pictures = start_pictures(design, out, args.wg_angle_deg, cs=cs_solved, bolt_holes=bolts, parallel=True)
+        pictures = start_pictures(design, out, args.wg_angle_deg, cs=cs_solved, parallel=True, bolt_holes=bolts)
     try:
         from .cad.parts import build as build_parts
 
@@ -777,9 +777,7 @@ def _design(args: argparse.Namespace) -> int:
                             parallel=True)  # fmt: skip
     except BaseException:
         if pictures is not None:
-            pictures.cancel()
-            for t in pictures.targets:
-                t.unlink(missing_ok=True)
+            pictures.drop()
         raise
     _status.line(f"exporting {', '.join(formats)} …  {time.perf_counter() - t0:.1f} s")
     written = export_all(parts, out, tuple(f for f in formats if f in FORMATS), chord_mm=chord_mm,

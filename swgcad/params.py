@@ -27,6 +27,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 __all__ = [
+    "CHORD_MM_RANGE",
     "MAPPINGS",
     "WG_SHAPES",
     "CS_KINDS",
@@ -126,6 +127,10 @@ def _where(obj: Any, name: str) -> str:
     """The dotted key of a field as the file spells it (``wave_generator.shape``); a section
     nested elsewhere (``analysis.cs_tooth``) is renamed by :func:`_renamed`."""
     return f"{getattr(type(obj), '_section', type(obj).__name__.lower())}.{name}"
+
+
+CHORD_MM_RANGE = (1e-5, 1.0)
+"""Chord tolerances accepted by the mesh and drawing writers, mm (0.01 µm to 1 mm)."""
 
 
 def real_number(value: Any, where: str, lo: float, hi: float, *, lo_open: bool = False,

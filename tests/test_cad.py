@@ -364,14 +364,22 @@ def test_cli_design_a_failed_build_leaves_no_pictures(tmp_path, capsys, monkeypa
     from swgcad.errors import CadBuildError
 
     def failing_build(*a, **k):
-        time.sleep(3.0)  # long enough for the child to have written some of its files
+        t0 = time.perf_counter()  # wait until the child has written some of its files
+        while not (tmp_path / "drawing.svg").exists() and time.perf_counter() - t0 < 60:
+            time.sleep(0.05)
+        assert (tmp_path / "drawing.svg").exists()
         raise CadBuildError("circular spline: the kernel built an invalid solid; try more points")
+
+    (tmp_path / "render.png").write_bytes(b"an earlier run's render")  # not this run's: kept
 
     monkeypatch.setattr(cad_parts, "build", failing_build)
     assert main(["design", "--preset", "paper-initial", "--formats", "stl,svg", "--out", str(tmp_path)]) == 2
     assert "invalid solid" in capsys.readouterr().err
-    left = sorted(p.name for p in tmp_path.iterdir()) if tmp_path.exists() else []
-    assert not [n for n in left if n.endswith((".png", ".svg")) or n.startswith(".")], left
+    for _ in range(2):  # now, and a second later: the child is gone and writes nothing more
+        left = sorted(p.name for p in tmp_path.iterdir())
+        assert [n for n in left if n.endswith((".png", ".svg")) or n.startswith(".")] == ["render.png"], left
+        time.sleep(1.0)
+    assert (tmp_path / "render.png").read_bytes() == b"an earlier run's render"
 
 
 def test_cli_design_bad_formats_and_variant(tmp_path, capsys):

@@ -218,7 +218,8 @@ def test_build_reports_progress():
     calls = []
     build(D, progress=lambda stage, f: calls.append((stage, f)))
     fr = [f for _, f in calls]
-    assert calls[0] == ("flexspline", 0.0) and calls[-1] == ("done", 1.0)
+    assert calls[0] == ("circular spline: conjugate solve", 0.0) and calls[-1] == ("done", 1.0)
+    assert "flexspline" in [c for c, _ in calls]
     assert fr == sorted(fr) and len(calls) >= 5
 
 

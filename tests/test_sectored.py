@@ -218,16 +218,20 @@ def test_the_sketch_needs_no_kernel():
     import sys
 
     code = (
-        "import sys\n"
+        "import sys, tempfile\n"
         "from swgcad.params import preset\n"
         "from swgcad.meshing.drive import drive_sketch\n"
-        "s = drive_sketch(preset('paper-optimized'))\n"
+        "from swgcad.io.design_files import start_pictures\n"
+        "s = drive_sketch(preset('paper-optimized').with_(**{'gear.module_mm': 0.5, 'gear.z_flex': 60,"
+        " 'gear.z_circ': 62}))\n"
         "L = s.assembly_loops(0.0, 5e-3)\n"
-        "assert len(L['circular_spline'][1]) > 162 * 5\n"
+        "assert len(L['circular_spline'][1]) > 62 * 5\n"
         "print('OCP' in ' '.join(sys.modules))\n"
+        "job = start_pictures(s.design, tempfile.mkdtemp(), 5.0, cs=s.conjugate, parallel=False)\n"
+        "print(len(job.job.result()['files']), 'OCP' in ' '.join(sys.modules))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "False"
+    assert out.split() == ["False", "5", "False"]  # the sketch and the whole pictures' job: no kernel
 
 
 @pytest.mark.cad
@@ -248,9 +252,10 @@ def test_pictures_drawn_beside_the_build_are_recorded_and_refused_without_svg(tm
 
     d = preset("paper-optimized").with_(**SMALL)
     cs = solve(d)
+    bolts = (8, 1.0, 34.5)
     with OutputRun("design", d.name) as _run:
-        job = start_pictures(d, tmp_path, 10.0, cs=cs, parallel=parallel)
-        parts = build(d, cs=cs)
+        job = start_pictures(d, tmp_path, 10.0, cs=cs, parallel=parallel, bolt_holes=bolts)
+        parts = build(d, cs=cs, bolt_holes=bolts)
         w = export_all(parts, tmp_path, ("stl", "svg"), psi_deg=10.0, parallel=parallel, pictures=job)
     for n in PICTURE_FILES:
         assert str(tmp_path / n) in w["files"], n
@@ -263,9 +268,85 @@ def test_pictures_drawn_beside_the_build_are_recorded_and_refused_without_svg(tm
     recorded = set(json.loads((tmp_path / "swgcad-manifest.json").read_text())["runs"]["design"]["files"])
     assert set(PICTURE_FILES) <= recorded
     assert "svg" in w["timings_s"]
-    job2 = start_pictures(d, tmp_path / "x", cs=cs, parallel=False)
-    with pytest.raises(ParameterError, match="pictures"):
-        export_all(parts, tmp_path / "y", ("stl",), pictures=job2)
-    assert not (tmp_path / "y").exists()
+    # a job for other parts, another angle or folder, or without svg: refused, nothing written
+    for kw, where, formats in (({"bolt_holes": bolts}, "y", ("stl",)), ({}, "y", ("stl", "svg")),
+                               ({"bolt_holes": bolts, "psi": 5.0}, "y", ("stl", "svg")),
+                               ({"bolt_holes": bolts}, "other", ("stl", "svg"))):  # fmt: skip
+        psi = kw.pop("psi", 10.0)
+        job2 = start_pictures(d, tmp_path / "y", psi, cs=cs, parallel=False, **kw)
+        with pytest.raises(ParameterError, match="pictures"):
+            export_all(parts, tmp_path / where, formats, psi_deg=10.0, pictures=job2)
+        assert not list((tmp_path / "y").iterdir()) and not (tmp_path / "other").exists()
     with pytest.raises(ParameterError, match="parallel"):
         start_pictures(d, tmp_path / "z", parallel=1)
+    with pytest.raises(ParameterError, match="bore_mm"):
+        start_pictures(d, tmp_path / "z", bore_mm=20.0)
+    with pytest.raises(ParameterError, match="bolt_holes"):
+        start_pictures(d, tmp_path / "z", bolt_holes=(8, 2.0, 80.0))  # outside the CS
+
+
+def test_sample_loop_is_the_scalar_loop_to_the_bit():
+    """The vectorised chord sampling gives exactly the points of a plain per-segment loop (the
+    reference, written out here): arcs of the FS with and without fillets, the deformed FS, the
+    CS pitch, lines only, at chords from 0.01 µm to 1 mm."""
+    from swgcad.geometry.frames import arc_angles
+    from swgcad.geometry.outline import fs_ring_segments, sample_loop
+    from swgcad.geometry.profile import Line
+    from swgcad.meshing.conjugate import solve
+    from swgcad.meshing.cs import cs_pitch_segments, curve_from_solve
+    from swgcad.meshing.deformed import deformed_fs_outline
+
+    def reference(segs, chord):
+        runs = []
+        for s in segs:
+            if isinstance(s, Line):
+                runs.append(np.asarray([s.start], dtype=float))
+                continue
+            a0, sweep = arc_angles(s.center, s.start, s.mid, s.end)
+            step = 2.0 * math.acos(max(-1.0, 1.0 - chord / s.radius)) if chord < 2 * s.radius else math.pi
+            n = max(1, math.ceil(abs(float(sweep)) / step))
+            a = float(a0) + float(sweep) * np.arange(n) / n
+            runs.append(np.asarray(s.center) + s.radius * np.stack([np.cos(a), np.sin(a)], axis=1))
+        return np.concatenate(runs)
+
+    d = preset("paper-optimized").with_(**SMALL)
+    loops = [fs_ring_segments(d), fs_ring_segments(d.with_(**{"fillets.fs_root": 0.15})),
+             list(deformed_fs_outline(d, 0.3).outer), cs_pitch_segments(curve_from_solve(solve(d)))[0],
+             [Line((0.0, 0.0), (1.0, 0.0)), Line((1.0, 0.0), (0.0, 1.0)), Line((0.0, 1.0), (0.0, 0.0))]]  # fmt: skip
+    for segs in loops:
+        for chord in (1e-5, 1e-4, 1e-3, 2e-2, 1.0):
+            got, want = sample_loop(segs, chord), reference(segs, chord)
+            assert got.shape == want.shape and np.array_equal(got, want), chord
+
+
+@pytest.mark.cad
+def test_a_loop_without_a_tooth_pattern_gets_one_end_face_each_side():
+    """A loop whose vertex count is no multiple of the tooth count cannot be cut by teeth: the
+    plain prism (one face each end), valid, of the ring's area times the height."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+
+    from swgcad.cad import occ
+    from swgcad.cad.sectored import ring_prism
+    from swgcad.geometry.outline import fs_ring_segments, outline_area
+
+    d = preset("paper-optimized").with_(**SMALL)
+    segs = fs_ring_segments(d)
+    lp = occ.loop([occ.segment_curve(s) for s in segs], np.array([s.start for s in segs]))
+    for bore_reversed in (False, True):
+        bore = occ.circle_curve(10.0)
+        if bore_reversed:
+            bore = bore.Reversed()
+        solid, (outer, holes) = ring_prism(lp, True, d.gear.z_flex + 1, bore, 4.0, "fs")
+        assert BRepCheck_Analyzer(solid, True, False).IsValid()
+        g = GProp_GProps()
+        BRepGProp.VolumeProperties_s(solid, g)
+        assert g.Mass() == pytest.approx((outline_area(segs) - math.pi * 100.0) * 4.0, rel=1e-9)
+        ex, n = TopExp_Explorer(solid, TopAbs_FACE), 0
+        while ex.More():
+            n += 1
+            ex.Next()
+        assert n == len(segs) + 2 + 2  # the sides, the bore's two halves, one face each end

@@ -70,7 +70,7 @@ class CsPitch:
         return self.loop().wire()
 
     def loop(self):
-        """The toothed ring as a clockwise :class:`~swgcad.cad.sectored.Loop` (what :meth:`wire` joins)."""
+        """The toothed ring as a clockwise :class:`~swgcad.cad.occ.Loop` (what :meth:`wire` joins)."""
         from .occ import loop
 
         curves, starts, rev = [], [], []

@@ -21,15 +21,12 @@ from .._polygons import cross_section
 from ..errors import CadBuildError, ParameterError
 from ..geometry.frames import arc_angles, polar_point, rotate_cw
 from ..geometry.profile import Arc
-from ..params import real_number
+from ..params import CHORD_MM_RANGE, real_number
 from . import occ
 from .parts import PART_COLOURS, Parts
 
 __all__ = ["write_step", "write_stl", "write_prism_stl", "write_part_stl", "write_dxf", "write_assembly_step",
            "CHORD_MM_RANGE", "DXF_CURVES", "DXF_TOL_MM"]  # fmt: skip
-
-CHORD_MM_RANGE = (1e-5, 1.0)
-"""Chord tolerances accepted by the mesh and drawing writers, mm (0.01 µm to 1 mm)."""
 
 
 def _chord(chord_mm: float, where: str = "chord_mm") -> float:

@@ -1,11 +1,11 @@
 """The drive's end-face outlines, before any solid: the flexspline's exact arcs and lines, the
 circular spline's pitch with its flank B-spline fitted to the conjugate points (deviation
 measured), the wave-generator cam's periodic spline and every dimension, each validated; and
-their loops sampled to a chord, for meshes and pictures.
+their loops sampled to a chord (:class:`~swgcad.meshing.drive.DriveLoops`), for meshes and pictures.
 
-:func:`swgcad.cad.parts.build` makes the solids from these same outlines.  ``swgcad design``
-draws its pictures from them in a child that runs while this process builds the solids (the
-pictures need no solid), so the two cores share the work from the start.
+:func:`swgcad.cad.parts.build` makes the solids from these same outlines.  The dimensions and
+their checks are the kernel-free :func:`swgcad.meshing.drive.drive_dimensions`, which the pictures
+``swgcad design`` draws in a child without the kernel (``drive_sketch``) share.
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ def drive_outlines(design: Design, *, cs=None, bore_diameter_mm: float | None = 
         if progress is not None:
             progress(stage, fraction)
 
-    report_progress("circular spline: conjugate solve", 0.05)
+    report_progress("circular spline: conjugate solve", 0.0)
     cs_res = solve(design) if cs is None else cs
     dims, pts = drive_dimensions(design, cs_res, bore_diameter_mm=bore_diameter_mm, outer_diameter_mm=outer_diameter_mm,
                                  bearing_mm=bearing_mm, shaft_diameter_mm=shaft_diameter_mm, bolt_holes=bolt_holes)  # fmt: skip

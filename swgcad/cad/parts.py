@@ -282,8 +282,7 @@ class Parts(_KernelLoops):
             what = f"circular spline with a {a:g} µm clearance"
             solid, _ = _cs_solid(ring, self.report["cs_outer_diameter_mm"], self.report.get("cs_bolt_holes"),
                                  self.design, what)  # fmt: skip
-            occ.check_valid(solid, what)
-            self._opened[a] = solid
+            self._opened[a] = solid  # checked by _cs_solid, once
         return self._opened[a]
 
     def wg_shape_at(self, psi_deg: float = 0.0):
@@ -353,6 +352,7 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
     ol = drive_outlines(design, cs=cs, bore_diameter_mm=bore_diameter_mm, outer_diameter_mm=outer_diameter_mm,
                         bearing_mm=bearing_mm, shaft_diameter_mm=shaft_diameter_mm, bolt_holes=bolt_holes,
                         cs_exact=cs_exact, progress=progress)  # fmt: skip
+    t_ol = time.perf_counter() - t0
     r = ol.report
     b = design.gear.face_width_mm
     bore = r["fs_bore_diameter_mm"] / 2
@@ -360,11 +360,11 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
     fs, fs_profile = _toothed_solid(ol.fs_segments, design.gear.z_flex, occ.circle_curve(bore), b, "flexspline")
     # the flexspline is checked in a forked child while this process builds and checks the others
     fs_check = Forked(occ.check_valid, fs, "flexspline", parallel=parallel)
-    t_fs = time.perf_counter() - t0
+    t_fs = time.perf_counter() - t0 - t_ol
     try:
         report_progress("circular spline: solid", 0.3)
         cs_solid, cs_profile = _cs_solid(ol.cs_ring, r["cs_outer_diameter_mm"], bolt_holes, design, "circular spline")
-        t_cs = time.perf_counter() - t0 - t_fs
+        t_cs = time.perf_counter() - t0 - t_ol - t_fs
         report_progress("wave generator", 0.85)
         ccw = occ.green_term(ol.cam) > 0
         wg = _solid(_curve_wire(ol.cam, not ccw, False), [_circle_wire(r["wg_shaft_diameter_mm"] / 2)], b,
@@ -399,6 +399,7 @@ def build(design: Design, *, cs=None, bore_diameter_mm: float | None = None, out
         "wg_shaft_diameter_mm": r["wg_shaft_diameter_mm"],
         "wg_volume_mm3": r["wg_outline_area_mm2"] * b,
         "face_width_mm": b,
+        "build_outlines_s": t_ol,
         "build_fs_s": t_fs,
         "build_cs_s": t_cs,
         "build_s": time.perf_counter() - t0,

@@ -90,7 +90,7 @@ def sample_loop(segs: Sequence[Segment], chord_mm: float) -> NDArray[np.float64]
         n_arc = count[is_arc]
         first = (np.cumsum(count) - count)[is_arc]  # row of each arc's start
         k = np.arange(int(n_arc.sum())) - np.repeat(np.cumsum(n_arc) - n_arc, n_arc)  # step within its arc
-        ang = np.repeat(a0, n_arc) + np.repeat(sweep / n_arc, n_arc) * k
+        ang = np.repeat(a0, n_arc) + np.repeat(sweep, n_arc) * k / np.repeat(n_arc, n_arc)  # as a0 + sweep·k/n
         rows = np.repeat(first, n_arc) + k
         out[rows] = np.repeat(c, n_arc, axis=0) + np.repeat(r, n_arc)[:, None] * np.stack([np.cos(ang), np.sin(ang)], 1)
     return out

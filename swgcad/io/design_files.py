@@ -8,9 +8,11 @@ With ``parallel=True`` (the command line's choice) and where a fork is safe, the
 written by two children (the part files; the assembly with the deformed flexspline) and the DXF by
 a third (its biarc fit loads scipy, which nothing else here needs) while this process meshes,
 draws and writes the tables, so both cores stay busy.  The deformed flexspline's one check runs in
-a child of its own beside the assembly's (without svg; with svg the pictures keep this process
-busy and the assembly child checks it first); a failed check leaves no assembly file.  By default
-everything runs here, in order.
+a child of its own beside the assembly's (unless this process draws the pictures: then the
+assembly child checks it first); a failed check leaves no assembly file.  The pictures can also be
+drawn by a child started before the solids are built (:func:`start_pictures`, from the drive's
+arcs and lines without the kernel), as ``swgcad design`` does.  By default everything runs here,
+in order.
 
 Every file is written to a temporary name and moved into place: complete or absent.
 """
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -28,11 +31,12 @@ from .._fork import Forked
 from .._io import current_run
 from .._polygons import cross_section
 from ..errors import ParameterError
-from ..params import real_number
+from ..params import CHORD_MM_RANGE, real_number
 
 __all__ = [
     "export_all",
     "start_pictures",
+    "PicturesJob",
     "PICTURE_FILES",
     "write_svg",
     "write_assembly_picture",
@@ -95,8 +99,6 @@ def _drawing_loops(parts, psi_deg: float | None, chord_mm: float | None):
 
 
 def _picture_chord(parts, chord_mm: float | None, coeff: float = PICTURE_CHORD_MODULES) -> float:
-    from ..cad.export import CHORD_MM_RANGE
-
     c = coeff * parts.design.m if chord_mm is None else chord_mm
     return real_number(c, "chord_mm", *CHORD_MM_RANGE)
 
@@ -167,28 +169,82 @@ def _write_pictures(source, out: Path, psi_deg: float) -> dict[str, Any]:
     return {"files": files, "timings_s": {"svg": time.perf_counter() - t0}}
 
 
-def _pictures_of(design, out: Path, psi_deg: float, cs, bolt_holes) -> dict[str, Any]:
+def _pictures_of(design, out: Path, psi_deg: float, cs, dims: dict[str, Any]) -> dict[str, Any]:
     from ..meshing.drive import drive_sketch
 
-    return _write_pictures(drive_sketch(design, cs=cs, bolt_holes=bolt_holes), out, psi_deg)
+    return _write_pictures(drive_sketch(design, cs=cs, **dims), out, psi_deg)
 
 
-def start_pictures(design, out: str | Path, psi_deg: float = 0.0, *, cs=None, bolt_holes=None,
-                   parallel: bool = False) -> Forked:  # fmt: skip
+_DIM_KEYS = {"bore_diameter_mm": "fs_bore_diameter_mm", "outer_diameter_mm": "cs_outer_diameter_mm",
+             "bearing_mm": "wg_bearing_mm", "shaft_diameter_mm": "wg_shaft_diameter_mm",
+             "bolt_holes": "cs_bolt_holes"}  # fmt: skip
+"""The keywords of :func:`start_pictures` (those of :func:`swgcad.cad.parts.build`) → the report keys."""
+
+
+@dataclass(eq=False)
+class PicturesJob:
+    """The drawing job of :func:`start_pictures`: the job itself and the drive it draws."""
+
+    job: Forked
+    design: Any
+    psi_deg: float
+    out: Path
+    cs: Any
+    report: dict[str, Any]  # the dimensions it draws (swgcad.meshing.drive.drive_dimensions)
+    started: float  # time.time() when it started
+
+    def matches(self, parts, out: Path, psi_deg: float) -> bool:
+        """Whether it draws ``parts`` (same design, conjugate, dimensions) at ψ into ``out``."""
+        return (self.design == parts.design and self.cs is parts.conjugate and self.psi_deg == psi_deg
+                and self.out.resolve() == Path(out).resolve()
+                and all(self.report[k] == parts.report[k] for k in _DIM_KEYS.values()))  # fmt: skip
+
+    def drop(self) -> None:
+        """Stop it and remove the files it wrote (not an earlier run's: only files newer than its start)."""
+        self.job.cancel()
+        if not self.job.forked:  # run here on demand: it has not run
+            return
+        for t in self.job.targets:
+            try:
+                if t.stat().st_mtime >= self.started:
+                    t.unlink()
+            except FileNotFoundError:
+                pass
+
+
+def start_pictures(design, out: str | Path, psi_deg: float = 0.0, *, cs=None, parallel: bool = False,
+                   **dims: Any) -> PicturesJob:  # fmt: skip
     """The pictures of the ``svg`` format (:data:`PICTURE_FILES`) of the drive that
-    :func:`swgcad.cad.parts.build` makes of ``design`` with ``cs`` and ``bolt_holes``, drawn from
-    its exact arcs and lines without the kernel (:func:`~swgcad.meshing.drive.drive_sketch`: the CS
-    flank within 0.01 µm of the conjugate points, the solid's within 0.5 µm), in a forked child
-    with ``parallel``.  For a caller that builds the solids meanwhile and then passes
-    the job to :func:`export_all` (``pictures=``), as ``swgcad design`` does: forked before the
-    kernel is loaded, the child draws on the second core while this process loads it and builds."""
+    :func:`swgcad.cad.parts.build` makes of ``design`` with the conjugate solve ``cs`` (solved here
+    if None) and the dimension keywords ``dims`` of ``build`` (``bolt_holes``, ``bore_diameter_mm``,
+    …), drawn from its exact arcs and lines without the kernel
+    (:func:`~swgcad.meshing.drive.drive_sketch`: the CS flank within 0.01 µm of the conjugate
+    points, the solid's within 0.5 µm), in a forked child with ``parallel``.  For a caller that
+    builds the solids meanwhile, with the same ``cs`` and ``dims``, and then passes the job to
+    :func:`export_all` (``pictures=``), as ``swgcad design`` does: forked before the kernel is
+    loaded, the child draws on the second core while this process loads it and builds.  The
+    dimensions are checked here, as ``build`` checks them."""
+    from ..meshing.conjugate import solve
+    from ..meshing.drive import _checked_keywords, drive_dimensions
+
     if not isinstance(parallel, bool):
         raise ParameterError("parallel", parallel, "True or False")
+    unknown = set(dims) - set(_DIM_KEYS)
+    if unknown:
+        raise ParameterError("start_pictures", sorted(unknown)[0], "a keyword of " + ", ".join(_DIM_KEYS))
     psi_deg = real_number(psi_deg, "psi_deg", -360.0, 360.0)
+    bolts, _ = _checked_keywords(design, dims.get("bore_diameter_mm"), dims.get("outer_diameter_mm"),
+                                 dims.get("bearing_mm"), dims.get("shaft_diameter_mm"), dims.get("bolt_holes"),
+                                 "ring", None, None)  # fmt: skip
+    cs_res = solve(design) if cs is None else cs
+    kw = {**dims, "bolt_holes": bolts}
+    report, _ = drive_dimensions(design, cs_res, **kw)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    return Forked(_pictures_of, design, out, psi_deg, cs, bolt_holes, parallel=parallel,
-                  targets=[out / n for n in PICTURE_FILES])  # fmt: skip
+    started = time.time()
+    job = Forked(_pictures_of, design, out, psi_deg, cs_res, kw, parallel=parallel,
+                 targets=[out / n for n in PICTURE_FILES])  # fmt: skip
+    return PicturesJob(job, design, psi_deg, out, cs if cs is not None else cs_res, report, started)
 
 
 def _write_part_steps(parts, out: Path) -> dict[str, Any]:
@@ -232,21 +288,32 @@ def _drop(job: Forked) -> None:
 
 def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl", "dxf"), chord_mm: float = 1e-3,
                psi_deg: float = 0.0, cs_as: str = "biarc", parallel: bool = False,
-               assembly_clearance_um: float = 0.0, pictures: Forked | None = None) -> dict[str, Any]:  # fmt: skip
+               assembly_clearance_um: float = 0.0, pictures: PicturesJob | None = None) -> dict[str, Any]:  # fmt: skip
     """Everything into ``out``: per part STEP/STL, the assembly STEP, DXF, SVG, design, CSV.
 
     ``formats`` ⊆ :data:`FORMATS`, not empty; ``chord_mm`` (the STL chord) in
-    :data:`~swgcad.cad.export.CHORD_MM_RANGE`; ``psi_deg`` (the WG angle of the assembly) in
+    :data:`~swgcad.params.CHORD_MM_RANGE`; ``psi_deg`` (the WG angle of the assembly) in
     [−360, 360]; ``cs_as`` how the DXF draws the CS flanks and the cam, one of
     :data:`~swgcad.cad.export.DXF_CURVES` (``biarc`` by default).  All are checked before anything
     is written.  With ``parallel`` the children of the module docstring write the STEP and DXF files.
     ``assembly_clearance_um`` > 0 (µm, up to 1000) also writes ``assembly_clearance.step``: the
     assembly with the CS opened by that much, for CAD interference checks.
-    ``pictures``: the job of :func:`start_pictures` for these parts (same design, ψ and folder),
-    which then draws the ``svg`` format instead of this process; it is waited for here, and
-    stopped (its files removed) if anything fails.
+    ``pictures``: the job of :func:`start_pictures` for these parts (same design, conjugate solve,
+    dimensions, ψ and folder: checked), which then draws the ``svg`` format instead of this
+    process; it is waited for here.  If anything fails before it has finished, it is stopped and
+    its files removed; once finished, its files are recorded as the STEP children's are.
     """
-    from ..cad.export import CHORD_MM_RANGE, DXF_CURVES, write_part_stl
+    try:
+        return _export_all(parts, out, formats, chord_mm, psi_deg, cs_as, parallel, assembly_clearance_um, pictures)
+    except BaseException:
+        if isinstance(pictures, PicturesJob) and pictures.job.finished_result() is None:
+            pictures.drop()
+        raise
+
+
+def _export_all(parts, out, formats, chord_mm, psi_deg, cs_as, parallel, assembly_clearance_um,
+                pictures) -> dict[str, Any]:  # fmt: skip
+    from ..cad.export import DXF_CURVES, write_part_stl
     from ..cad.parts import PART_NAMES, Parts
     from ..params import save_design
     from .tables import write_cs_flank_csv, write_csv
@@ -264,19 +331,21 @@ def export_all(parts, out: str | Path, formats: tuple[str, ...] = ("step", "stl"
         raise ParameterError("parts", parts, "the Parts of swgcad.build")
     if not isinstance(parallel, bool):
         raise ParameterError("parallel", parallel, "True or False")
-    if pictures is not None and not (isinstance(pictures, Forked) and "svg" in formats):
-        raise ParameterError("pictures", pictures, "None, or the job of start_pictures with 'svg' in the formats")
+    if pictures is not None and not (isinstance(pictures, PicturesJob) and "svg" in formats
+                                     and pictures.matches(parts, Path(out), psi_deg)):  # fmt: skip
+        raise ParameterError("pictures", pictures, "None, or the job of start_pictures for these parts, psi_deg and "
+                             "folder, with 'svg' in the formats")  # fmt: skip
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Any] = {"files": [], "timings_s": {}}
-    steps: list[Forked] = [] if pictures is None else [pictures]
+    steps: list[Forked] = [] if pictures is None else [pictures.job]
     fs_check: Forked | None = None
     assembly: Forked | None = None
     try:
         if "step" in formats:  # children: the part files, the assembly (and the deformed flexspline's check)
             if not parts.deformed_is_checked(psi_deg) and ("svg" not in formats or pictures is not None):
                 # built here, before the forks: one child checks it while another writes the assembly.
-                # With svg the pictures keep this process busy, and the assembly child checks it
+                # When this process draws the pictures it is busy, and the assembly child checks it
                 # itself (measured on 2 cores: 0.5 s faster each way)
                 parts.deformed_shape(psi_deg, checked=False)
                 fs_check = parts._deformed_check(psi_deg, parallel=parallel)
