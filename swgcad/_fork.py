@@ -97,16 +97,24 @@ class Forked:
             ctx = multiprocessing.get_context("fork")
             conn, child_conn = ctx.Pipe(duplex=False)
             mask = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)  # the child unblocks them
+            started = None
             try:
                 proc = ctx.Process(target=_child, args=(child_conn, fn, args, mask), daemon=True)
                 proc.start()
+                started = proc
             except OSError:  # no fork today (EAGAIN, ENOMEM): run here instead
                 conn.close()
-                return
             finally:
                 child_conn.close()
+            if started is not None:
+                self._conn, self._proc = conn, started  # before a waiting signal can be handled
+            try:
                 signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a signal that waited is handled now
-            self._conn, self._proc = conn, proc
+            except BaseException:
+                # its handler raised (SIGTERM, Ctrl-C): the caller never gets this job, so stop the
+                # child here, or it would go on writing and be killed at exit beside a temporary file
+                self.cancel()
+                raise
 
     @property
     def forked(self) -> bool:

@@ -346,3 +346,31 @@ def test_a_failure_elsewhere_stops_the_check_child(tmp_path, monkeypatch):
         export_all(parts, tmp_path, ("step", "stl"), parallel=True)
     assert time.monotonic() - t0 < 20
     assert multiprocessing.active_children() == []
+
+
+@pytest.mark.skipif(not can_fork(), reason="no fork on this platform")
+def test_a_signal_handled_as_the_child_starts_stops_the_child(tmp_path, monkeypatch):
+    """A SIGTERM or Ctrl-C that waited while the child was forked is handled when the signal mask
+    is put back, inside Forked(): the caller never gets the job, so Forked stops the child itself
+    and removes its temporary files (it was left writing and killed at exit beside one)."""
+    import signal
+    import time
+
+    target = tmp_path / "part.step"
+    real = signal.pthread_sigmask
+    children = []
+
+    def mask(how, sigs):
+        if how == signal.SIG_SETMASK:  # the restore: the waiting signal's handler raises here
+            time.sleep(0.5)  # the child has written its temporary file by now
+            children.extend(multiprocessing.active_children())
+            real(how, sigs)
+            raise KeyboardInterrupt
+        return real(how, sigs)
+
+    monkeypatch.setattr(signal, "pthread_sigmask", mask)
+    with pytest.raises(KeyboardInterrupt):
+        Forked(_writes_then_hangs, str(target), parallel=True, targets=[target])
+    monkeypatch.undo()
+    assert children and not any(c.is_alive() for c in children)
+    assert list(tmp_path.iterdir()) == []

@@ -197,13 +197,15 @@ def test_design_writes_the_parts_as_cut_and_real_readers_read_them(tmp_path):
         r.TransferRoots()
         # the end face's area (adaptive to 1e-10) times the face width: OCC's default fixed-order
         # integrals are off by 0.05–0.3 % on the interpolated many-span flank B-splines (measured)
+        # the end face is cut into sectors (swgcad.cad.sectored): the bottom ones, z = 0, summed
         ex, best = TopExp_Explorer(r.OneShape(), TopAbs_FACE), 0.0
         while ex.More():
             f = TopoDS.Face_s(ex.Current())
             if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane:
                 props = GProp_GProps()
                 BRepGProp.SurfaceProperties_s(f, props, 1e-10, False)  # adaptive, to 1e-10
-                best = max(best, props.Mass())
+                if abs(props.CentreOfMass().Z()) < 1e-6:
+                    best += props.Mass()
             ex.Next()
         assert best * PAPER.gear.face_width_mm == pytest.approx(made[key], rel=1e-6)
         mesh = trimesh.load(tmp_path / f"{name}_as_made.stl")
