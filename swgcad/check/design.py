@@ -23,6 +23,7 @@ from ..analysis.backlash import check_count, engagement_window, tooth_angles
 from ..analysis.clearance import tooth_clearance
 from ..geometry._frozen import freeze, readonly
 from ..geometry.frames import polar_point, rotate_cw
+from ..geometry.outline import simplified
 from ..geometry.profile import flex_tooth, sample_segment
 from ..meshing.cs import CsCurve, cs_curve
 from ..meshing.kinematics import kinematics
@@ -58,23 +59,7 @@ def tooth_polygon(design: Design, n_flank: int = 200) -> NDArray[np.float64]:
 
 def simplify(poly: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
     """Douglas–Peucker: the fewest vertices of an open polyline within ``tol`` (mm) of it."""
-    keep = np.zeros(len(poly), bool)
-    keep[[0, -1]] = True
-    stack = [(0, len(poly) - 1)]
-    while stack:
-        a, b = stack.pop()
-        if b <= a + 1:
-            continue
-        seg = poly[b] - poly[a]
-        L = np.hypot(*seg)
-        rel = poly[a + 1 : b] - poly[a]
-        d = np.abs(rel[:, 0] * seg[1] - rel[:, 1] * seg[0]) / L if L > 0 else np.hypot(rel[:, 0], rel[:, 1])
-        i = int(np.argmax(d))
-        if d[i] > tol:
-            m = a + 1 + i
-            keep[m] = True
-            stack += [(a, m), (m, b)]
-    return poly[keep]
+    return poly[simplified(poly, tol)]
 
 
 def cs_patch(

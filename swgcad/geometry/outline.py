@@ -107,3 +107,25 @@ def signed_area(loop: NDArray[np.float64]) -> float:
     """Shoelace area of a closed polygon (N, 2), counter-clockwise positive."""
     x, y = loop[:, 0], loop[:, 1]
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def simplified(points: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
+    """Douglas–Peucker: which points of an open polyline (N, 2) to keep (both ends kept) so that
+    the polyline through them stays within ``tol`` of every point."""
+    keep = np.zeros(len(points), dtype=bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(points) - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b <= a + 1:
+            continue
+        seg = points[b] - points[a]
+        L = float(np.hypot(*seg))
+        rel = points[a + 1 : b] - points[a]
+        d = np.abs(rel[:, 0] * seg[1] - rel[:, 1] * seg[0]) / L if L > 0 else np.hypot(rel[:, 0], rel[:, 1])
+        i = int(np.argmax(d))
+        if d[i] > tol:
+            m = a + 1 + i
+            keep[m] = True
+            stack += [(a, m), (m, b)]
+    return keep

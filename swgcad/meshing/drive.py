@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from ..errors import ParameterError
 from ..geometry.cup import CUP_DEFAULTS, parse_cup
 from ..geometry.frames import polar_point, rotate_cw
-from ..geometry.outline import fs_ring_segments, ring_pattern, sample_loop
+from ..geometry.outline import fs_ring_segments, ring_pattern, sample_loop, simplified
 from ..params import Design, real_number
 from .deformed import cam_outline_points, deformed_fs_outline
 
@@ -155,33 +155,11 @@ class DriveSketch(DriveLoops):
     def _cs_bore(self, chord_mm: float) -> NDArray[np.float64]:
         pitch = sample_loop(self.cs_pitch, 0.5 * chord_mm)
         return ring_pattern(
-            pitch[_kept(np.vstack([pitch, self.cs_pitch[-1].end]), 0.5 * chord_mm)[:-1]], self.conjugate.z
+            pitch[simplified(np.vstack([pitch, self.cs_pitch[-1].end]), 0.5 * chord_mm)[:-1]], self.conjugate.z
         )
 
     def _cam(self, chord_mm: float) -> NDArray[np.float64]:
-        return self.cam_points[:-1][_kept(self.cam_points, chord_mm)[:-1]]
-
-
-def _kept(points: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
-    """Which points of a polyline (N, 2) to keep so that the polyline through them stays within
-    ``tol`` of every point (Douglas–Peucker; both ends kept)."""
-    keep = np.zeros(len(points), dtype=bool)
-    keep[[0, -1]] = True
-    stack = [(0, len(points) - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j <= i + 1:
-            continue
-        a, b = points[i], points[j]
-        ab = b - a
-        L = float(np.hypot(*ab))
-        q = points[i + 1 : j] - a
-        d = np.abs(ab[0] * q[:, 1] - ab[1] * q[:, 0]) / L if L > 0 else np.hypot(q[:, 0], q[:, 1])
-        k = int(np.argmax(d))
-        if d[k] > tol:
-            keep[i + 1 + k] = True
-            stack += [(i, i + 1 + k), (i + 1 + k, j)]
-    return keep
+        return self.cam_points[:-1][simplified(self.cam_points, chord_mm)[:-1]]
 
 
 def drive_sketch(design: Design, *, cs=None, bolt_holes: tuple[int, float, float] | None = None,
